@@ -1,0 +1,151 @@
+"""The poser2hanim command: parses arguments and calls the public API."""
+
+from __future__ import annotations
+
+import os
+import sys
+
+import click
+
+from . import __version__
+from .errors import ConversionError
+from .units import UNIT_NAMES, UP_AXES
+
+PROG = "poser2hanim"
+
+
+def _known_output(ctx, param, value):
+    from .formats import ENCODERS, encoder_for
+
+    if encoder_for(value) is None:
+        raise click.BadParameter(f"the file name must end in {', '.join(ENCODERS)}")
+    return value
+
+
+class _ConvertByDefault(click.Group):
+    """`poser2hanim IN OUT` means `poser2hanim convert IN OUT`."""
+
+    def parse_args(self, ctx, args):
+        if args and args[0] not in self.commands and args[0] not in ("--help", "-h", "--version"):
+            args = ["convert", *args]
+        return super().parse_args(ctx, args)
+
+    def format_usage(self, ctx, formatter):
+        formatter.write_usage(PROG, "IN.obj OUT.x3d [OPTIONS]  |  COMMAND [ARGS]...")
+
+
+@click.group(cls=_ConvertByDefault, context_settings={"help_option_names": ["-h", "--help"]},
+             epilog="""\b
+Examples:
+  poser2hanim figure.obj figure.x3d
+  poser2hanim figure.obj figure.x3d --units cm -v
+  poser2hanim validate figure.x3d --schema ../schemas/x3d
+""")
+@click.version_option(__version__, prog_name=PROG)
+def main():
+    """Convert a Poser figure (Wavefront OBJ, body parts as groups) into an H-Anim humanoid in X3D.
+
+    Run `poser2hanim COMMAND --help` for each command.
+    """
+
+
+@main.command(epilog="""\b
+Examples:
+  poser2hanim convert figure.obj figure.x3d
+  poser2hanim figure.obj figure.x3d --units in --up z
+  poser2hanim figure.obj figure.x3d --map custom-parts.toml -v
+""")
+@click.argument("source", metavar="IN.obj")
+@click.argument("target", metavar="OUT.x3d", callback=_known_output)
+@click.option("--units", type=click.Choice(UNIT_NAMES), default="auto", show_default=True,
+              help="Unit of the OBJ's numbers; auto takes the one that makes a 1.2-2.2 m person.")
+@click.option("--up", type=click.Choice(UP_AXES), default="y", show_default=True, help="The OBJ's up axis.")
+@click.option("--map", "part_map", type=click.Path(dir_okay=False),
+              help="TOML or JSON file that extends the Poser part table.")
+@click.option("--schema", type=click.Path(), envvar="POSER2HANIM_SCHEMA_DIR",
+              help="X3D XSD file or folder to validate against [env: POSER2HANIM_SCHEMA_DIR].")
+@click.option("--name", help="The humanoid's name (default: from the file name).")
+@click.option("--animation", default="salute", show_default=True, metavar="salute|none|FILE.json",
+              help="The motion: the fitted salute, none, or keyframes from a JSON file (see README).")
+@click.option("-v", "--verbose", count=True, help="Say what was detected and found.")
+@click.option("-q", "--quiet", is_flag=True, help="Print errors only.")
+def convert(source, target, units, up, part_map, schema, name, animation, verbose, quiet):
+    """Convert IN.obj into the H-Anim humanoid OUT.x3d, checked before it is written."""
+    from .pipeline import Options, convert as run
+
+    options = Options(units=units, up=up, part_map=part_map, schema=schema, name=name, animation=animation)
+    result = _run(lambda: run(source, target, options))
+    if not quiet:
+        for warning in result.warnings:
+            _say(f"warning: {warning}")
+    if verbose:
+        _describe(result)
+
+
+@main.command(epilog="""\b
+Examples:
+  poser2hanim validate figure.x3d
+  poser2hanim validate out/*.x3d --schema /path/to/x3d-schemas
+""")
+@click.argument("files", nargs=-1, required=True, metavar="FILE...")
+@click.option("--schema", type=click.Path(), envvar="POSER2HANIM_SCHEMA_DIR",
+              help="X3D XSD file or folder [env: POSER2HANIM_SCHEMA_DIR].")
+@click.option("-q", "--quiet", is_flag=True, help="Print problems only.")
+def validate(files, schema, quiet):
+    """Check X3D files: the H-Anim rules, and the official X3D XML Schema when one is available."""
+    from .validate import validate_file
+
+    failed = 0
+    for path in files:
+        report = _run(lambda: validate_file(path, schema), exit_on_error=False)
+        if report is None or not report.ok:
+            failed += 1
+        if report is None:
+            continue
+        for problem in report.problems:
+            click.echo(f"{path}:{problem.line or 0}: {problem.message}", err=True)
+        if not quiet:
+            checked = f"X3D schema {os.path.basename(report.schema)}" if report.schema else "no X3D schema found"
+            verdict = "valid" if report.ok else f"{len(report.problems)} problems"
+            click.echo(f"{path}: {verdict} (H-Anim rules, {checked}; {report.joints} joints)")
+    sys.exit(1 if failed else 0)
+
+
+def _run(action, exit_on_error: bool = True):
+    try:
+        return action()
+    except ConversionError as e:
+        _error(str(e))
+    except MemoryError:
+        _error("out of memory")
+    except OSError as e:
+        _error(f"{e.filename or ''}: {e.strerror}" if e.filename else str(e))
+    except Exception as e:  # a bug: still one line, with the traceback on request
+        if os.environ.get("POSER2HANIM_DEBUG"):
+            raise
+        _error(f"internal error: {type(e).__name__}: {e} (set POSER2HANIM_DEBUG=1 for details)")
+    if exit_on_error:
+        sys.exit(1)
+    return None
+
+
+def _error(message: str) -> None:
+    click.echo(f"{PROG}: error: {message}", err=True)
+
+
+def _say(message: str) -> None:
+    click.echo(f"{PROG}: {message}", err=True)
+
+
+def _describe(result) -> None:
+    figure, humanoid = result.figure, result.humanoid
+    units = figure.units
+    how = "detected" if units.detected else "given"
+    _say(f"units: {units.name} ({how}), height {units.height_in_units:g} {units.name} = {figure.height:.3f} m")
+    _say(f"parts: {len(figure.parts)}, joints: {len(humanoid.joints)}, sites: {len(humanoid.sites)}")
+    if result.motion is not None:
+        motion = result.motion
+        moving = ", ".join(i.joint for i in motion.interpolators)
+        _say(f"animation: {motion.name}, {motion.cycle_interval:g} s, {len(motion.interpolators[0].key)} keys on {moving}")
+    schema = os.path.basename(str(result.schema)) if result.schema else "no X3D schema found"
+    _say(f"checked: H-Anim rules, {schema}")

@@ -1,0 +1,111 @@
+"""Stage 4: joint centres by the centre method, and the end points of the limbs.
+
+Joint J links child part C to parent part F.  Its boundary set is
+S = {p in C : |p p'| < r for some p' in F} | {p in F : |p p'| < r for some p' in C};
+r starts at r0 (a fraction of the figure's height) and doubles until S is not
+empty.  The centre is the mean of S.  Nearest-neighbour queries use one
+KD-tree per part.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from .model import Figure, Joint, Site, Skeleton
+
+R0_FRACTION = 0.01  # r0 as a fraction of the figure's height
+FAR_APART_FRACTION = 0.08  # beyond this r the parts hardly touch: say so
+
+
+@dataclass
+class _PartCloud:
+    points: np.ndarray
+    tree: cKDTree
+    low: np.ndarray
+    high: np.ndarray
+
+
+def extract_joints(figure: Figure, r0_fraction: float = R0_FRACTION) -> Skeleton:
+    """Find each part's joint centre and each limb's end point."""
+    height = figure.height
+    clouds = _Clouds(figure)
+    warnings: list[str] = []
+    joints: dict[str, Joint] = {}
+    for part in figure.parts.values():
+        if part.parent is None:
+            continue
+        joints[part.name] = _boundary_joint(clouds, part.name, part.parent, part.joint, r0_fraction * height)
+        if joints[part.name].radius > FAR_APART_FRACTION * height:
+            warnings.append(
+                f"{part.name} and {part.parent} do not touch: no vertices within "
+                f"{FAR_APART_FRACTION:.0%} of the height; the joint is the centre of their nearest vertices"
+            )
+    root = _root_joint(figure, joints, clouds, warnings)
+    joints = {root.part: root, **joints}
+    sites = [
+        Site(part.end_site, part.name, _farthest_point(clouds[part.name].points, joints[part.name].centre))
+        for part in figure.parts.values()
+        if part.end_site
+    ]
+    return Skeleton(root=root.centre, joints=joints, sites=sites, warnings=warnings)
+
+
+class _Clouds(dict):
+    """Each part's vertex positions and KD-tree, built when first asked for."""
+
+    def __init__(self, figure: Figure):
+        super().__init__()
+        self.figure = figure
+
+    def __missing__(self, name: str) -> _PartCloud:
+        points = self.figure.mesh.vertices[self.figure.parts[name].vertices]
+        cloud = _PartCloud(points, cKDTree(points), points.min(axis=0), points.max(axis=0))
+        self[name] = cloud
+        return cloud
+
+
+def boundary_set(child: _PartCloud, parent: _PartCloud, r0: float) -> tuple[np.ndarray, float]:
+    """The points of S, for the smallest r = r0 * 2^k that makes S non-empty, and that r."""
+    r = r0
+    while True:
+        points = np.r_[_near(child, parent, r), _near(parent, child, r)]
+        if len(points):
+            # a welded seam vertex is in both parts, and an unwelded one has a twin: count each place once
+            return np.unique(points, axis=0), r
+        r *= 2
+
+
+def _near(cloud: _PartCloud, other: _PartCloud, r: float) -> np.ndarray:
+    """The points of cloud within r of some point of other."""
+    inside = np.all((cloud.points > other.low - r) & (cloud.points < other.high + r), axis=1)
+    candidates = cloud.points[inside]
+    if not len(candidates):
+        return candidates
+    distance, _ = other.tree.query(candidates, distance_upper_bound=r)
+    return candidates[distance < r]
+
+
+def _boundary_joint(clouds: _Clouds, child: str, parent: str, name: str, r0: float) -> Joint:
+    points, r = boundary_set(clouds[child], clouds[parent], r0)
+    return Joint(part=child, name=name, centre=points.mean(axis=0), radius=r, boundary_size=len(points), method="boundary")
+
+
+def _root_joint(figure: Figure, joints: dict[str, Joint], clouds: _Clouds, warnings: list[str]) -> Joint:
+    """The sacroiliac: where the root part meets the lowest spine part, or the root part's centre."""
+    root = next(p for p in figure.parts.values() if p.parent is None)
+    spine = [p.name for p in figure.parts.values() if p.parent == root.name and p.spine]
+    if spine:
+        found = joints[spine[0]]
+        return Joint(part=root.name, name=root.joint, centre=found.centre.copy(), radius=found.radius,
+                     boundary_size=found.boundary_size, method=f"boundary with {spine[0]}")
+    warnings.append(f"{root.name} has no spine part above it; the root is the centre of {root.name}'s vertices")
+    points = clouds[root.name].points
+    return Joint(part=root.name, name=root.joint, centre=points.mean(axis=0), radius=0.0,
+                 boundary_size=len(points), method="centroid")
+
+
+def _farthest_point(points: np.ndarray, origin: np.ndarray) -> np.ndarray:
+    return points[np.argmax(np.einsum("ij,ij->i", points - origin, points - origin))].copy()

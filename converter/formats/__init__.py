@@ -1,0 +1,36 @@
+"""File formats, one module each, and the registry that picks one by file name.
+
+Readers turn a path into a Mesh; encoders turn the X3D scene tree into bytes.
+Adding a format means adding its module and one line here.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Callable
+
+from . import obj, x3d
+
+READERS: dict[str, Callable] = {
+    ".obj": obj.read,
+    ".obj.gz": obj.read,
+}
+
+ENCODERS: dict[str, Callable] = {
+    ".x3d": x3d.encode,
+}
+
+
+def _suffix(path: str | Path, table: dict) -> str | None:
+    name = Path(path).name.lower()
+    return next((s for s in sorted(table, key=len, reverse=True) if name.endswith(s)), None)
+
+
+def reader_for(path: str | Path) -> Callable | None:
+    suffix = _suffix(path, READERS)
+    return READERS[suffix] if suffix else None
+
+
+def encoder_for(path: str | Path) -> Callable | None:
+    suffix = _suffix(path, ENCODERS)
+    return ENCODERS[suffix] if suffix else None

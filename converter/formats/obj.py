@@ -1,0 +1,417 @@
+"""Wavefront OBJ: read a polygon mesh with its groups.
+
+The reader works on the whole file as one byte array.  Lines are classified
+by their keyword with numpy; the number fields of all lines of one kind are
+gathered into one buffer and parsed by numpy in one call; each line's field
+count is checked from the positions of its tokens.  No Python code runs per
+vertex or per face, except to find and report the first bad line.
+"""
+
+from __future__ import annotations
+
+import gzip
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ConversionError
+from ..model import Mesh
+
+_SPACE, _NEWLINE, _HASH, _SLASH, _BACKSLASH, _CR = 32, 10, 35, 47, 92, 13
+_WHITESPACE = np.zeros(256, dtype=bool)
+_WHITESPACE[[9, 10, 11, 12, 13, 32]] = True
+
+# Statements that a reader of polygon meshes passes over.
+_IGNORED = {
+    b"usemtl", b"mtllib", b"s", b"l", b"p", b"vp", b"mg", b"maplib", b"usemap",
+    b"cstype", b"deg", b"bmat", b"step", b"curv", b"curv2", b"surf", b"parm",
+    b"trim", b"hole", b"scrv", b"sp", b"end", b"con", b"bevel", b"c_interp",
+    b"d_interp", b"lod", b"shadow_obj", b"trace_obj", b"ctech", b"stech", b"call", b"csh",
+}
+
+V, VT, VN, F, G, O, SKIP = range(7)
+_KEYWORDS = {b"v": V, b"vt": VT, b"vn": VN, b"f": F, b"g": G, b"o": O}
+_KEYWORD_LENGTH = {V: 1, VT: 2, VN: 2, F: 1}
+_INDEX_NAMES = {V: "vertex", VT: "texture coordinate", VN: "normal"}
+# Beyond this many runs of same-kind lines, gather with a byte mask instead of slices.
+_MAX_RUNS = 4096
+
+
+def read(path: str | Path) -> Mesh:
+    """Read an OBJ file, plain or gzip-compressed, into a Mesh."""
+    path = Path(path)
+    try:
+        data = path.read_bytes()
+    except IsADirectoryError:
+        raise ConversionError("is a directory, not an OBJ file", str(path)) from None
+    except FileNotFoundError:
+        raise ConversionError("no such file", str(path)) from None
+    except OSError as e:
+        raise ConversionError(f"cannot read: {e.strerror}", str(path)) from None
+    if data[:2] == b"\x1f\x8b":
+        try:
+            data = gzip.decompress(data)
+        except (OSError, EOFError) as e:
+            raise ConversionError(f"damaged gzip data: {e}", str(path)) from None
+    return parse(data, str(path))
+
+
+def parse(data: bytes, source: str = "<obj>") -> Mesh:
+    """Parse the bytes of an OBJ file."""
+    _reject_non_text(data, source)
+    lines = _Lines(data, source)
+    vertices = _number_rows(lines, V, (3, 4, 6, 7), "vertex", 3)  # x y z [w] or x y z r g b
+    _check_finite(lines, vertices)
+    texcoords = _number_rows(lines, VT, (1, 2, 3), "texture coordinate", 2)
+    normals = _number_rows(lines, VN, (3,), "normal", 3)
+    return Mesh(
+        source=source,
+        vertices=vertices,
+        texcoords=texcoords if len(texcoords) else None,
+        normals=normals if len(normals) else None,
+        **_faces(lines, _groups(lines)),
+    )
+
+
+def _reject_non_text(data: bytes, source: str) -> None:
+    if data[:2] in (b"\xff\xfe", b"\xfe\xff"):
+        raise ConversionError("UTF-16 text; save the OBJ as ASCII or UTF-8", source, 1)
+    nul = data.find(b"\x00")
+    if nul >= 0:
+        line = data.count(b"\n", 0, nul) + 1
+        raise ConversionError("binary data (NUL byte), not an OBJ text file", source, line)
+
+
+class _Lines:
+    """The lines of an OBJ file: byte ranges, keywords and physical line numbers.
+
+    ``ends`` stop before a comment; ``stops`` are the newline positions.
+    """
+
+    def __init__(self, data: bytes, source: str):
+        self.source = source
+        buf = np.frombuffer(data, dtype=np.uint8)
+        newlines = np.flatnonzero(buf == _NEWLINE)
+        self.physical_newlines = newlines
+        if data.find(b"\\") >= 0:
+            buf = buf.copy()
+            newlines = _join_continued_lines(buf, newlines)
+        self.buf = buf
+        self.starts = np.r_[0, newlines + 1]
+        self.stops = np.r_[newlines, len(buf)]
+        self.ends = self.stops
+        if _has_trailing_comments(data, buf, self.starts):
+            self.ends = _comment_starts(buf, self.starts, self.stops)
+        self.kind = self._classify()
+
+    def line_number(self, index: int) -> int:
+        return int(np.searchsorted(self.physical_newlines, self.starts[index])) + 1
+
+    def text(self, index: int) -> str:
+        raw = self.buf[self.starts[index]:self.ends[index]].tobytes()
+        return raw.decode("utf-8", "replace").strip()
+
+    def fail(self, index: int, message: str) -> ConversionError:
+        return ConversionError(message, self.source, self.line_number(index))
+
+    def of_kind(self, kind: int) -> np.ndarray:
+        return np.flatnonzero(self.kind == kind)
+
+    def _classify(self) -> np.ndarray:
+        length = self.ends - self.starts
+        last = max(len(self.buf) - 1, 0)
+        b0, b1, b2 = (np.where(length > i, self._byte_at(np.minimum(self.starts + i, last)), _SPACE) for i in range(3))
+        blank1, blank2 = _WHITESPACE[b1], _WHITESPACE[b2]
+        is_v = b0 == ord("v")
+        kind = np.full(len(self.starts), -1, dtype=np.int8)
+        kind[is_v & blank1] = V
+        kind[is_v & (b1 == ord("t")) & blank2] = VT
+        kind[is_v & (b1 == ord("n")) & blank2] = VN
+        kind[(b0 == ord("f")) & blank1] = F
+        kind[(b0 == ord("g")) & blank1] = G
+        kind[(b0 == ord("o")) & blank1] = O
+        kind[(length == 0) | ((length == 1) & _WHITESPACE[b0]) | (b0 == _HASH)] = SKIP
+        for index in np.flatnonzero(kind < 0).tolist():
+            kind[index] = self._classify_slowly(index)
+        return kind
+
+    def _byte_at(self, positions: np.ndarray) -> np.ndarray:
+        return self.buf[positions] if len(self.buf) else np.full(len(positions), _SPACE, np.uint8)
+
+    def _classify_slowly(self, index: int) -> int:
+        """Lines with leading blanks, blank lines, and statements that are passed over."""
+        raw = self.buf[self.starts[index]:self.ends[index]].tobytes()
+        stripped = raw.lstrip()
+        if not stripped.strip():
+            return SKIP
+        keyword = stripped.split(None, 1)[0]
+        if keyword in _KEYWORDS:
+            self.starts[index] += len(raw) - len(stripped)
+            return _KEYWORDS[keyword]
+        if keyword in _IGNORED:
+            return SKIP
+        shown = keyword[:40].decode("utf-8", "replace")
+        raise self.fail(index, f"not an OBJ statement: '{shown}'")
+
+
+def _join_continued_lines(buf: np.ndarray, newlines: np.ndarray) -> np.ndarray:
+    """Blank backslash-newline pairs in place, keeping byte offsets and so line numbers."""
+    before = buf[np.maximum(newlines - 1, 0)]
+    backslash_at = np.where((before == _CR) & (newlines > 1), newlines - 2, newlines - 1)
+    continued = (backslash_at >= 0) & (buf[np.maximum(backslash_at, 0)] == _BACKSLASH)
+    buf[backslash_at[continued]] = _SPACE
+    buf[newlines[continued]] = _SPACE
+    return newlines[~continued]
+
+
+def _has_trailing_comments(data: bytes, buf: np.ndarray, starts: np.ndarray) -> bool:
+    """Whether some '#' is not the first byte of its line (the usual comment lines)."""
+    hashes = data.count(b"#")
+    if not hashes:
+        return False
+    return hashes != np.count_nonzero(buf[np.minimum(starts, len(buf) - 1)] == _HASH)
+
+
+def _comment_starts(buf: np.ndarray, starts: np.ndarray, stops: np.ndarray) -> np.ndarray:
+    """Each line's end: its first '#', or its newline."""
+    hashes = np.flatnonzero(buf == _HASH)
+    if not len(hashes):
+        return stops
+    first = hashes[np.minimum(np.searchsorted(hashes, starts), len(hashes) - 1)]
+    return np.where((first >= starts) & (first < stops), first, stops)
+
+
+def _gather(lines: _Lines, index: np.ndarray, kind: int) -> tuple[np.ndarray, np.ndarray]:
+    """The number fields of the given lines as one byte array, and each line's end in it."""
+    if not len(index):
+        return np.zeros(0, np.uint8), np.zeros(0, np.int64)
+    breaks = np.flatnonzero(np.diff(index) != 1) + 1
+    if len(breaks) >= _MAX_RUNS:
+        return _gather_masked(lines, index, kind)
+    first = index[np.r_[0, breaks]]
+    last = index[np.r_[breaks - 1, len(index) - 1]]
+    starts, ends = lines.starts, lines.ends
+    chunk = np.concatenate([lines.buf[s:e] for s, e in zip(starts[first].tolist(), ends[last].tolist())])
+    run_offset = np.cumsum(ends[last] - starts[first])
+    run_offset -= ends[last] - starts[first]
+    shift = np.repeat(run_offset - starts[first], np.diff(np.r_[0, breaks, len(index)]))
+    line_start, line_end = starts[index] + shift, ends[index] + shift
+    for k in range(_KEYWORD_LENGTH[kind]):
+        chunk[line_start + k] = _SPACE
+    commented = np.flatnonzero(ends[index] < lines.stops[index])
+    if len(commented):
+        stop = np.minimum(lines.stops[index[commented]] + shift[commented], len(chunk))
+        chunk[_ranges_mask(len(chunk), line_end[commented], stop)] = _SPACE
+    return chunk, line_end
+
+
+def _gather_masked(lines: _Lines, index: np.ndarray, kind: int) -> tuple[np.ndarray, np.ndarray]:
+    # each range starts with the blank after its keyword, so glued ranges stay apart
+    starts = lines.starts[index] + _KEYWORD_LENGTH[kind]
+    ends = np.maximum(lines.ends[index], starts)
+    chunk = lines.buf[_ranges_mask(len(lines.buf), starts, ends)]
+    return chunk, np.cumsum(ends - starts)
+
+
+def _ranges_mask(size: int, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
+    """A mask of the bytes in the disjoint ranges [starts, ends)."""
+    marks = np.zeros(size + 1, dtype=np.int8)
+    marks[starts] += 1
+    marks[ends] -= 1
+    np.cumsum(marks, out=marks)
+    return marks[:-1].view(bool)
+
+
+def _token_counts(chunk: np.ndarray, line_ends: np.ndarray) -> np.ndarray:
+    if not len(chunk):
+        return np.zeros(len(line_ends), dtype=np.int64)
+    blank = chunk <= _SPACE  # the whitespace bytes, and control bytes that fail to parse anyway
+    token_start = np.flatnonzero(blank[:-1] > blank[1:]) + 1
+    if not blank[0]:
+        token_start = np.r_[0, token_start]
+    return np.diff(np.searchsorted(token_start, line_ends), prepend=0)
+
+
+def _parse_numbers(chunk: np.ndarray, dtype) -> np.ndarray | None:
+    """All whitespace-separated numbers in chunk, or None if something else is there."""
+    if not len(chunk):
+        return np.zeros(0, dtype)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        try:
+            return np.fromstring(chunk.tobytes(), dtype=dtype, sep=" ")
+        except (ValueError, DeprecationWarning):
+            return None
+
+
+def _starts(counts: np.ndarray) -> np.ndarray:
+    """Where each of consecutive runs of the given lengths starts."""
+    return np.cumsum(counts) - counts
+
+
+def _number_rows(lines: _Lines, kind: int, allowed: tuple[int, ...], what: str, keep: int) -> np.ndarray:
+    index = lines.of_kind(kind)
+    chunk, line_ends = _gather(lines, index, kind)
+    counts = _token_counts(chunk, line_ends)
+    bad = ~np.isin(counts, allowed)
+    if bad.any():
+        first = int(np.argmax(bad))
+        wanted = " or ".join(map(str, allowed))
+        raise lines.fail(index[first], f"a {what} needs {wanted} numbers, this line has {counts[first]}")
+    numbers = _parse_numbers(chunk, np.float64)
+    if numbers is None or len(numbers) != counts.sum():
+        raise _first_unparsable(lines, index, float, f"{what} coordinates must be numbers")
+    if not len(counts):
+        return np.zeros((0, keep))
+    if (counts == counts[0]).all():
+        rows = numbers.reshape(-1, int(counts[0]))
+    else:
+        width = int(counts.max())
+        rows = np.zeros((len(counts), width))
+        rows[np.repeat(np.arange(len(counts)), counts), np.arange(len(numbers)) - np.repeat(_starts(counts), counts)] = numbers
+    if rows.shape[1] < keep:
+        rows = np.c_[rows, np.zeros((len(rows), keep - rows.shape[1]))]
+    return np.ascontiguousarray(rows[:, :keep])
+
+
+def _first_unparsable(lines: _Lines, index: np.ndarray, convert, message: str) -> ConversionError:
+    for i in index.tolist():
+        fields = lines.text(i)[_KEYWORD_LENGTH[int(lines.kind[i])]:].replace("/", " ").split()
+        for token in fields:
+            try:
+                convert(token)
+            except ValueError:
+                return lines.fail(i, f"{message}, not '{token[:40]}'")
+    return lines.fail(int(index[0]), message)
+
+
+def _check_finite(lines: _Lines, vertices: np.ndarray) -> None:
+    finite = np.isfinite(vertices).all(axis=1)
+    if not finite.all():
+        first = int(np.argmax(~finite))
+        raise lines.fail(lines.of_kind(V)[first], f"vertex {first + 1} is not finite (NaN or infinity)")
+
+
+def _groups(lines: _Lines) -> tuple[np.ndarray, np.ndarray, list[tuple[str, ...]], list[int]]:
+    """The g and o statements: their line indices, the group each names, group names and first lines."""
+    index = np.flatnonzero((lines.kind == G) | (lines.kind == O))
+    names: dict[tuple[str, ...], int] = {}
+    first_lines: list[int] = []
+    statement_group = np.zeros(len(index), dtype=np.int64)
+    for n, i in enumerate(index.tolist()):
+        tokens = tuple(lines.text(i).split()[1:]) or ("default",)
+        if tokens not in names:
+            names[tokens] = len(names)
+            first_lines.append(lines.line_number(i))
+        statement_group[n] = names[tokens]
+    return index, statement_group, list(names), first_lines
+
+
+def _faces(lines: _Lines, groups) -> dict:
+    statement_index, statement_group, group_names, group_lines = groups
+    index = lines.of_kind(F)
+    chunk, line_ends = _gather(lines, index, F)
+    corners = _token_counts(chunk, line_ends)
+    short = corners < 3
+    if short.any():
+        first = int(np.argmax(short))
+        raise lines.fail(index[first], f"a face needs at least 3 corners, this one has {corners[first]}")
+    form = _corner_forms(lines, index, chunk, line_ends, corners)
+    chunk[chunk == _SLASH] = _SPACE
+    numbers = _parse_numbers(chunk, np.int64)
+    del chunk
+    stride = np.array([1, 2, 2, 3])[form]
+    if numbers is None or len(numbers) != (corners * stride).sum():
+        raise _first_unparsable(lines, index, int, "face indices must be whole numbers")
+    resolved = {}
+    for kind, values in zip((V, VT, VN), _corner_columns(numbers, corners, form, stride)):
+        if values is not None:
+            defined_before = np.cumsum(lines.kind == kind)[index]
+            resolved[kind] = _resolve_indices(lines, index, corners, values, defined_before, kind)
+    face_group = _face_groups(index, statement_index, statement_group)
+    if (face_group < 0).any():
+        group_names = group_names + [("default",)]
+        group_lines = group_lines + [1]
+        face_group = np.where(face_group < 0, len(group_names) - 1, face_group)
+    return dict(
+        face_start=np.r_[0, np.cumsum(corners)].astype(np.int64),
+        corner_vertex=resolved[V],
+        corner_texcoord=resolved.get(VT),
+        corner_normal=resolved.get(VN),
+        face_group=face_group.astype(np.int32),
+        group_names=group_names,
+        group_lines=group_lines,
+    )
+
+
+def _corner_forms(lines: _Lines, index, chunk, line_ends, corners) -> np.ndarray:
+    """Per face line, which of v, v/vt, v//vn, v/vt/vn its corners use (0-3)."""
+    slash = np.r_[chunk == _SLASH, False]
+    if not slash.any():
+        return np.zeros(len(index), dtype=np.int64)
+    slashes = np.diff(np.searchsorted(np.flatnonzero(slash), line_ends), prepend=0)
+    doubles = np.diff(np.searchsorted(np.flatnonzero(slash[:-1] & slash[1:]), line_ends), prepend=0)
+    form = np.full(len(index), -1, dtype=np.int64)
+    form[slashes == 0] = 0
+    form[(slashes == corners) & (doubles == 0)] = 1
+    form[(slashes == 2 * corners) & (doubles == corners)] = 2
+    form[(slashes == 2 * corners) & (doubles == 0)] = 3
+    bad = form < 0
+    if bad.any():
+        first = int(np.argmax(bad))
+        raise lines.fail(index[first], "face corners mix the forms v, v/vt, v//vn and v/vt/vn")
+    return form
+
+
+def _corner_columns(numbers, corners, form, stride):
+    """Vertex, texture coordinate and normal index of each corner; 0 where a corner has none."""
+    if (form == form[0]).all() if len(form) else True:
+        kind = int(form[0]) if len(form) else 0
+        step = int(stride[0]) if len(stride) else 1
+        texcoord = numbers[1::step] if kind in (1, 3) else None
+        normal = numbers[step - 1::step] if kind in (2, 3) else None
+        return numbers[::step], texcoord, normal
+    first = np.repeat(_starts(corners * stride), corners)
+    first += (np.arange(corners.sum()) - np.repeat(_starts(corners), corners)) * np.repeat(stride, corners)
+    corner_form = np.repeat(form, corners)
+    padded = np.r_[numbers, 0, 0]
+    texcoord = np.where((corner_form == 1) | (corner_form == 3), padded[first + 1], 0)
+    normal = np.where(corner_form >= 2, padded[np.where(corner_form == 2, first + 1, first + 2)], 0)
+    return numbers[first], texcoord, normal
+
+
+def _resolve_indices(lines, index, corners, values, defined_before, kind) -> np.ndarray:
+    """1-based and negative (relative) OBJ indices to 0-based, checked against what is defined.
+
+    ``defined_before`` counts, per face line, the elements defined above it.
+    A texture coordinate or normal index of 0 marks a corner without one (-1).
+    """
+    if len(values) and values.min() > 0:
+        highest = np.maximum.reduceat(values, _starts(corners))
+        if (highest <= defined_before).all():
+            return (values - 1).astype(np.int32)
+    available = np.repeat(defined_before, corners)
+    absent = (values == 0) & (kind != V)
+    resolved = np.where(values < 0, available + values, values - 1)
+    bad = ((resolved < 0) | (resolved >= available)) & ~absent
+    if bad.any():
+        corner = int(np.argmax(bad))
+        value, defined, name = int(values[corner]), int(available[corner]), _INDEX_NAMES[kind]
+        if value == 0:
+            reason = f"{name} index 0; OBJ indices start at 1"
+        elif value < 0:
+            reason = f"{name} index {value} reaches before the first {name} ({defined} defined so far)"
+        else:
+            reason = f"{name} index {value} is out of range: {defined} defined before this line"
+        raise lines.fail(int(np.repeat(index, corners)[corner]), reason)
+    resolved[absent] = -1
+    return resolved.astype(np.int32)
+
+
+def _face_groups(face_lines: np.ndarray, statement_lines: np.ndarray, statement_group: np.ndarray) -> np.ndarray:
+    """The group of each face: the last g or o statement before it, or -1."""
+    if not len(statement_lines):
+        return np.full(len(face_lines), -1)
+    position = np.searchsorted(statement_lines, face_lines) - 1
+    return np.where(position < 0, -1, statement_group[np.maximum(position, 0)])

@@ -1,0 +1,334 @@
+"""The humanoid as a multi-rigid-body system: joint frames, homogeneous transforms, Jacobian, IK.
+
+Each joint i has a rest centre c_i and a rest frame F_i (columns X, Y, Z in
+the humanoid's frame): X points from the parent joint to this one, Z is the
+joint axis, taken as the parent's Z made perpendicular to X, and Y = Z x X
+completes a right-handed frame.  The root's frame is the humanoid's own (Y up).
+
+A pose gives each joint three angles (alpha, beta, gamma) relative to the
+rest pose, and its rotation in its own frame is
+    R_i = Rot(z, gamma) Rot(y, beta) Rot(x, alpha).
+Joint i's pose relative to its parent is the 4x4 transform
+    T_i = [F_p^T F_i | F_p^T (c_i - c_p)] [R_i | 0],
+and products along the chain give world poses A_i = A_p T_i.  In X3D terms a
+joint's ``rotation`` field is Q_i = F_i R_i F_i^T about its ``center``, and
+the segment's rest geometry moves by A_i A_i(0)^-1 = M_p T(c_i) Q_i T(-c_i).
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .model import Humanoid
+
+
+def rot_x(a: np.ndarray) -> np.ndarray:
+    c, s = np.cos(a), np.sin(a)
+    one, zero = np.ones_like(c), np.zeros_like(c)
+    return np.stack([np.stack([one, zero, zero], -1), np.stack([zero, c, -s], -1), np.stack([zero, s, c], -1)], -2)
+
+
+def rot_y(b: np.ndarray) -> np.ndarray:
+    c, s = np.cos(b), np.sin(b)
+    one, zero = np.ones_like(c), np.zeros_like(c)
+    return np.stack([np.stack([c, zero, s], -1), np.stack([zero, one, zero], -1), np.stack([-s, zero, c], -1)], -2)
+
+
+def rot_z(g: np.ndarray) -> np.ndarray:
+    c, s = np.cos(g), np.sin(g)
+    one, zero = np.ones_like(c), np.zeros_like(c)
+    return np.stack([np.stack([c, -s, zero], -1), np.stack([s, c, zero], -1), np.stack([zero, zero, one], -1)], -2)
+
+
+def euler_zyx(angles: np.ndarray) -> np.ndarray:
+    """R = Rot(z, gamma) Rot(y, beta) Rot(x, alpha) for angles (..., 3) = (alpha, beta, gamma)."""
+    angles = np.asarray(angles, dtype=float)
+    return rot_z(angles[..., 2]) @ rot_y(angles[..., 1]) @ rot_x(angles[..., 0])
+
+
+def angles_of(rotation: np.ndarray) -> np.ndarray:
+    """(alpha, beta, gamma) with euler_zyx(angles) == rotation; beta in [-pi/2, pi/2]."""
+    r = np.asarray(rotation)
+    beta = np.arcsin(np.clip(-r[..., 2, 0], -1.0, 1.0))
+    alpha = np.arctan2(r[..., 2, 1], r[..., 2, 2])
+    gamma = np.arctan2(r[..., 1, 0], r[..., 0, 0])
+    return np.stack([alpha, beta, gamma], -1)
+
+
+def axis_angle(rotation: np.ndarray) -> np.ndarray:
+    """Rotation matrices (..., 3, 3) as X3D SFRotation rows (x, y, z, angle), angle in [0, pi].
+
+    The angle comes from atan2(|sin|, cos), accurate for small angles too.
+    """
+    r = np.asarray(rotation, dtype=float)
+    skew = np.stack([r[..., 2, 1] - r[..., 1, 2], r[..., 0, 2] - r[..., 2, 0], r[..., 1, 0] - r[..., 0, 1]], -1) / 2
+    sine = np.linalg.norm(skew, axis=-1)
+    cosine = (np.trace(r, axis1=-2, axis2=-1) - 1) / 2
+    angle = np.arctan2(sine, cosine)
+    axis = skew / np.where(sine > 1e-12, sine, 1.0)[..., None]
+    near_half_turn = (sine < 1e-6) & (cosine < 0)
+    if np.any(near_half_turn):
+        # sin ~ 0 near pi: the axis is the largest column of R + I
+        symmetric = r + np.eye(3)
+        best = np.argmax(np.linalg.norm(symmetric, axis=-2), axis=-1)
+        column = np.take_along_axis(symmetric, best[..., None, None], axis=-1)[..., 0]
+        column = column / np.linalg.norm(column, axis=-1, keepdims=True)
+        axis = np.where(near_half_turn[..., None], column, axis)
+    axis = np.where((sine <= 1e-12)[..., None] & ~near_half_turn[..., None], np.array([0.0, 0.0, 1.0]), axis)
+    return np.concatenate([axis, angle[..., None]], -1)
+
+
+def rotation_of(axis_angle_row: np.ndarray) -> np.ndarray:
+    """The rotation matrix of an (x, y, z, angle) row (Rodrigues)."""
+    axis = np.asarray(axis_angle_row[:3], float)
+    angle = float(axis_angle_row[3])
+    norm = np.linalg.norm(axis)
+    if norm < 1e-12 or angle == 0:
+        return np.eye(3)
+    k = axis / norm
+    skew = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + np.sin(angle) * skew + (1 - np.cos(angle)) * skew @ skew
+
+
+def homogeneous(rotation: np.ndarray, translation: np.ndarray) -> np.ndarray:
+    shape = np.broadcast_shapes(rotation.shape[:-2], translation.shape[:-1])
+    out = np.zeros(shape + (4, 4))
+    out[..., :3, :3] = rotation
+    out[..., :3, 3] = translation
+    out[..., 3, 3] = 1.0
+    return out
+
+
+@dataclass
+class Body:
+    """The joint tree of a humanoid with its rest centres and local frames, parents first."""
+
+    names: list[str]
+    parent: np.ndarray
+    centre: np.ndarray
+    frame: np.ndarray
+    index: dict[str, int] = field(default_factory=dict)
+
+    def __post_init__(self):
+        self.index = {n: i for i, n in enumerate(self.names)}
+
+    @classmethod
+    def from_humanoid(cls, humanoid: Humanoid) -> "Body":
+        names = [j.name for j in humanoid.joints]
+        index = {n: i for i, n in enumerate(names)}
+        parent = np.array([index[j.parent] if j.parent else -1 for j in humanoid.joints])
+        centre = np.array([j.centre for j in humanoid.joints], dtype=float)
+        return cls(names, parent, centre, rest_frames(parent, centre))
+
+    @property
+    def size(self) -> int:
+        return len(self.names)
+
+    def zero(self) -> np.ndarray:
+        return np.zeros((self.size, 3))
+
+    def chain(self, start: str | None, end: str) -> list[int]:
+        """Joint indices from start (or the root) down to end, inclusive."""
+        path = [self.index[end]]
+        while self.parent[path[-1]] >= 0 and (start is None or self.names[path[-1]] != start):
+            path.append(int(self.parent[path[-1]]))
+        if start is not None and self.names[path[-1]] != start:
+            raise ValueError(f"{start} is not an ancestor of {end}")
+        return path[::-1]
+
+    def rest_poses(self) -> np.ndarray:
+        return homogeneous(self.frame, self.centre)
+
+    @functools.cached_property
+    def _relative_rest(self) -> np.ndarray:
+        """Each joint's rest frame seen from its parent's rest frame."""
+        rest = self.rest_poses()
+        parent_rest = np.where(self.parent[:, None, None] >= 0, rest[np.maximum(self.parent, 0)], np.eye(4))
+        return np.linalg.inv(parent_rest) @ rest
+
+    @functools.cached_property
+    def _inverse_rest(self) -> np.ndarray:
+        return np.linalg.inv(self.rest_poses())
+
+    def local_transforms(self, angles: np.ndarray) -> np.ndarray:
+        """T_i: each joint's pose relative to its parent's frame (eq. 2-3)."""
+        return self._local_from(euler_zyx(angles))
+
+    def world_poses(self, angles: np.ndarray, root: np.ndarray | None = None) -> np.ndarray:
+        """A_i = A_p T_i: products along the chain (eq. 4-5); root is an extra 4x4 on the root."""
+        return self._chain_products(self.local_transforms(angles), root)
+
+    def segment_transforms(self, angles: np.ndarray, root: np.ndarray | None = None) -> np.ndarray:
+        """The motion of each joint's rest geometry: A_i A_i(0)^-1."""
+        return self.world_poses(angles, root) @ self._inverse_rest
+
+    def _local_from(self, rotations: np.ndarray) -> np.ndarray:
+        return self._relative_rest @ homogeneous(rotations, np.zeros(3))
+
+    def _chain_products(self, local: np.ndarray, root: np.ndarray | None = None) -> np.ndarray:
+        poses = np.empty_like(local)
+        for i in range(self.size):
+            base = poses[self.parent[i]] if self.parent[i] >= 0 else (root if root is not None else np.eye(4))
+            poses[i] = base @ local[i]
+        return poses
+
+    def transforms_from_rotations(self, rotations: np.ndarray) -> np.ndarray:
+        """Segment motions from X3D joint rotations: M_i = M_p T(c_i) Q_i T(-c_i)."""
+        local = homogeneous(rotations, self.centre - np.einsum("nij,nj->ni", rotations, self.centre))
+        return self._chain_products(local)
+
+    def joint_rotations(self, angles: np.ndarray) -> np.ndarray:
+        """Each joint's X3D ``rotation`` field as a matrix: Q_i = F_i R_i F_i^T."""
+        return self.frame @ euler_zyx(angles) @ np.swapaxes(self.frame, -1, -2)
+
+    def angles_from_rotations(self, rotations: np.ndarray) -> np.ndarray:
+        """Inverse of joint_rotations: angles relative to the rest pose."""
+        return angles_of(np.swapaxes(self.frame, -1, -2) @ rotations @ self.frame)
+
+    def point(self, angles: np.ndarray, joint: str, rest_point: np.ndarray) -> np.ndarray:
+        """Where a point that moves with joint's segment is, in the humanoid's frame."""
+        motion = self.segment_transforms(angles)[self.index[joint]]
+        return motion[:3, :3] @ rest_point + motion[:3, 3]
+
+    def ancestors(self, joint: str) -> set[int]:
+        return set(self.chain(None, joint))
+
+    def jacobian(self, angles: np.ndarray, chain: list[int], joint: str, rest_point: np.ndarray) -> np.ndarray:
+        """J (6 x 3k): the end point's linear and angular velocity per joint rate of the chain (eq. 6-8).
+
+        For R = Rz(gamma) Ry(beta) Rx(alpha) in a joint's base orientation B,
+        the rates of (alpha, beta, gamma) turn about B Rz Ry x, B Rz y and B z.
+        """
+        poses = self.world_poses(angles)
+        end = self.point(angles, joint, rest_point)
+        axes = []
+        for i in chain:
+            alpha, beta, gamma = angles[i]
+            base = poses[i][:3, :3] @ euler_zyx(angles[i]).T  # the joint's frame before its own rotation
+            axes.append(np.stack([base @ rot_z(gamma) @ rot_y(beta) @ [1.0, 0, 0], base @ rot_z(gamma) @ [0, 1.0, 0],
+                                  base @ [0, 0, 1.0]], axis=1))
+        return _velocity_jacobian(axes, [poses[i][:3, 3] for i in chain], end,
+                                  [i in self.ancestors(joint) for i in chain])
+
+
+def _velocity_jacobian(axes: list[np.ndarray], centres: list[np.ndarray], end: np.ndarray,
+                       moves: list[bool]) -> np.ndarray:
+    """Columns [axis x (end - centre); axis] for each joint's three rotation axes."""
+    jac = np.zeros((6, 3 * len(axes)))
+    for n, (axis, centre, active) in enumerate(zip(axes, centres, moves)):
+        if active:
+            jac[:3, 3 * n:3 * n + 3] = np.cross(axis.T, end - centre).T
+            jac[3:, 3 * n:3 * n + 3] = axis
+    return jac
+
+
+def rest_frames(parent: np.ndarray, centre: np.ndarray) -> np.ndarray:
+    """Local frames per paper section 3.1, parents first; degenerate bones keep the parent's frame."""
+    frames = np.empty((len(parent), 3, 3))
+    for i in range(len(parent)):
+        if parent[i] < 0:
+            frames[i] = np.eye(3)
+            continue
+        inherited = frames[parent[i]]
+        bone = centre[i] - centre[parent[i]]
+        length = np.linalg.norm(bone)
+        if length < 1e-9:
+            frames[i] = inherited
+            continue
+        x = bone / length
+        z = None
+        for reference in (inherited[:, 2], inherited[:, 1], inherited[:, 0]):
+            candidate = reference - (reference @ x) * x
+            if np.linalg.norm(candidate) > 1e-6:
+                z = candidate / np.linalg.norm(candidate)
+                break
+        y = np.cross(z, x)
+        frames[i] = np.stack([x, y, z], axis=1)
+    return frames
+
+
+@dataclass
+class Target:
+    """An IK goal: a point that moves with a joint's segment, where it should be, and optionally
+    the rotation the segment should have."""
+
+    joint: str
+    rest_point: np.ndarray
+    goal: np.ndarray
+    weight: float = 1.0
+    orientation: np.ndarray | None = None
+    orientation_weight: float = 1.0
+
+
+def solve_ik(body: Body, chain: list[int], targets: list[Target], angles: np.ndarray | None = None,
+             max_angle: np.ndarray | None = None, damping: float = 0.05, iterations: int = 200,
+             rest_weight: float = 0.0, max_step: float = 0.15, tolerance: float = 1e-7) -> np.ndarray:
+    """Damped least squares on the stacked Jacobians of the targets.
+
+    Each iteration linearises about the current pose: the Jacobian of eq. 6-8
+    at zero increments, whose axes are the joint's current frame, so there is
+    no gimbal lock; the increments are applied in each joint's own frame.
+    ``max_angle`` (per joint, radians) limits how far a joint turns from rest;
+    ``rest_weight`` pulls the chain toward rest where the targets leave freedom.
+    """
+    local = euler_zyx(body.zero() if angles is None else angles)
+    ancestry = {t.joint: body.ancestors(t.joint) for t in targets}
+    for _ in range(iterations):
+        poses = body._chain_products(body._local_from(local))
+        motions = poses @ body._inverse_rest
+        axes = [poses[i][:3, :3] for i in chain]
+        centres = [poses[i][:3, 3] for i in chain]
+        rows, errors = [], []
+        for target in targets:
+            motion = motions[body.index[target.joint]]
+            here = motion[:3, :3] @ target.rest_point + motion[:3, 3]
+            jac = _velocity_jacobian(axes, centres, here, [i in ancestry[target.joint] for i in chain])
+            rows.append(target.weight * jac[:3])
+            errors.append(target.weight * (target.goal - here))
+            if target.orientation is not None:
+                rows.append(target.orientation_weight * jac[3:])
+                errors.append(target.orientation_weight * rotation_vector(target.orientation @ motion[:3, :3].T))
+        if rest_weight:
+            rows.append(rest_weight * np.eye(3 * len(chain)))
+            errors.append(-rest_weight * np.concatenate([rotation_vector(local[i]) for i in chain]))
+        jac, error = np.vstack(rows), np.concatenate(errors)
+        step = _damped_step(jac, error, damping)
+        if max_angle is not None:
+            # a joint at its limit that would go further is held, and the others solve without it
+            held = _beyond_limit(local[chain], step, max_angle[chain])
+            if held.any():
+                jac[:, np.repeat(held, 3)] = 0.0
+                step = _damped_step(jac, error, damping)
+        step *= min(1.0, max_step / max(np.linalg.norm(step, axis=1).max(), 1e-12))  # keep the direction
+        local[chain] = local[chain] @ euler_zyx(step)
+        if max_angle is not None:
+            local[chain] = _clamp_rotations(local[chain], max_angle[chain])
+        if np.abs(step).max() < tolerance:
+            break
+    return angles_of(local)
+
+
+def _damped_step(jac: np.ndarray, error: np.ndarray, damping: float) -> np.ndarray:
+    return (jac.T @ np.linalg.solve(jac @ jac.T + damping ** 2 * np.eye(len(jac)), error)).reshape(-1, 3)
+
+
+def _beyond_limit(rotations: np.ndarray, step: np.ndarray, limit: np.ndarray) -> np.ndarray:
+    """Joints already at their limit that the step would turn further."""
+    now = axis_angle(rotations)[:, 3]
+    return (now >= limit - 1e-9) & (axis_angle(rotations @ euler_zyx(step))[:, 3] > now)
+
+
+def _clamp_rotations(rotations: np.ndarray, limit: np.ndarray) -> np.ndarray:
+    rows = axis_angle(rotations)
+    over = rows[:, 3] > limit
+    for i in np.flatnonzero(over):
+        rotations[i] = rotation_of(np.r_[rows[i, :3], limit[i]])
+    return rotations
+
+
+def rotation_vector(rotation: np.ndarray) -> np.ndarray:
+    row = axis_angle(rotation)
+    return row[..., :3] * row[..., 3:]

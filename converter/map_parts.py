@@ -1,0 +1,217 @@
+"""Stage 2: name the mesh's groups as body parts and map each part to its H-Anim joint.
+
+A group's name is matched against the Poser part table and its aliases,
+after dropping a ``:N`` figure suffix; a ``g`` line with several names uses
+the first one that is a known part.  Parts missing from the figure are
+skipped: a part's parent is its nearest present ancestor in the Poser
+hierarchy.  Groups that are no known part join the part they touch most.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from . import tables
+from .errors import ConversionError
+from .model import Figure, Mesh, Part
+
+_FIGURE_SUFFIX = re.compile(r"^(.*?):(\d+)$")
+
+
+@dataclass(frozen=True)
+class PartMap:
+    """The Poser part table for one H-Anim version, with any user overrides."""
+
+    parts: dict[str, tables.PartDef]
+    aliases: dict[str, str]
+
+    def canonical(self, name: str) -> str | None:
+        if name in self.parts:
+            return name
+        return self.aliases.get(name)
+
+
+def part_map(version: str = "1.0", overrides: str | Path | None = None) -> PartMap:
+    parts = dict(tables.poser_parts(version))
+    aliases = dict(tables.poser_aliases())
+    if overrides is not None:
+        _apply_overrides(parts, aliases, Path(overrides), version)
+    return PartMap(parts, aliases)
+
+
+def _apply_overrides(parts, aliases, path: Path, version: str) -> None:
+    data = _load_map_file(path)
+    unknown = set(data) - {"aliases", "parts"}
+    if unknown:
+        raise ConversionError(f"unknown table {sorted(unknown)[0]!r}; use 'aliases' and 'parts'", str(path))
+    for alias, part in data.get("aliases", {}).items():
+        if part not in parts:
+            raise ConversionError(f"alias {alias!r} names {part!r}, which is no part", str(path))
+        aliases[alias] = part
+    joints = tables.standard(version).joints
+    for name, row in data.get("parts", {}).items():
+        base = parts.get(name)
+        if base is None and "joint" not in row:
+            raise ConversionError(f"new part {name!r} needs a joint", str(path))
+        joint = row.get("joint", base.joint if base else None)
+        if joint not in joints:
+            raise ConversionError(f"part {name!r}: {joint!r} is no H-Anim {version} joint", str(path))
+        parent = row.get("parent", base.parent if base else None)
+        if parent is not None and parent not in parts:
+            raise ConversionError(f"part {name!r}: parent {parent!r} is no part", str(path))
+        parts[name] = tables.PartDef(
+            name, parent, joint, bool(row.get("spine", base.spine if base else False)),
+            row.get("end_site", base.end_site if base else None),
+        )
+
+
+def _load_map_file(path: Path) -> dict:
+    try:
+        text = path.read_bytes()
+    except OSError as e:
+        raise ConversionError(f"cannot read the part map: {e.strerror}", str(path)) from None
+    try:
+        if path.suffix.lower() == ".json":
+            data = json.loads(text)
+        else:
+            data = tomllib.loads(text.decode("utf-8"))
+    except (ValueError, UnicodeDecodeError) as e:
+        line = getattr(e, "lineno", None)
+        raise ConversionError(f"not a valid part map: {e}", str(path), line) from None
+    if not isinstance(data, dict):
+        raise ConversionError("a part map is a table of 'aliases' and 'parts'", str(path))
+    return data
+
+
+def map_parts(mesh: Mesh, version: str = "1.0", mapping: PartMap | None = None) -> Figure:
+    """Cut the mesh into Poser parts mapped to H-Anim joints of the given version."""
+    mapping = mapping or part_map(version)
+    warnings: list[str] = []
+    if mesh.face_count == 0:
+        raise ConversionError("no faces: the file holds no polygon mesh", mesh.source)
+    names = _hierarchy_order(mapping)
+    group_code = _name_groups(mesh, mapping, names, warnings)
+    face_code = group_code[mesh.face_group]
+    if (face_code < 0).all():
+        shown = ", ".join(" ".join(g) for g in mesh.group_names[:5])
+        raise ConversionError(f"no known body part among the groups ({shown})", mesh.source, mesh.group_lines[0])
+    face_code = _merge_unknown_groups(mesh, face_code, group_code, names, warnings)
+    parts = _build_parts(mesh, mapping, names, face_code)
+    _check_root(parts, mesh)
+    return Figure(mesh=mesh, parts=parts, hanim_version=version, warnings=warnings)
+
+
+def _hierarchy_order(mapping: PartMap) -> list[str]:
+    """Part names with every parent before its children."""
+    order: list[str] = []
+    def visit(name: str) -> None:
+        parent = mapping.parts[name].parent
+        if parent is not None and parent not in order:
+            visit(parent)
+        if name not in order:
+            order.append(name)
+    for name in mapping.parts:
+        visit(name)
+    return order
+
+
+def _name_groups(mesh: Mesh, mapping: PartMap, names: list[str], warnings: list[str]) -> np.ndarray:
+    """The part code of each group (an index into names), or -1; only the first figure of a file."""
+    code = {name: i for i, name in enumerate(names)}
+    named = [_group_part(tokens, mapping) for tokens in mesh.group_names]
+    figures = sorted({figure for _, figure in named if figure is not None})
+    if len(figures) > 1:
+        warnings.append(f"the file holds figures {', '.join(map(str, figures))}; converting figure {figures[0]} only")
+    keep = figures[0] if figures else None
+    return np.array(
+        [code[part] if part is not None and figure in (keep, None) else -1 for part, figure in named], dtype=np.int64
+    )
+
+
+def _group_part(tokens: tuple[str, ...], mapping: PartMap) -> tuple[str | None, int | None]:
+    for token in tokens:
+        match = _FIGURE_SUFFIX.match(token)
+        name, figure = (match.group(1), int(match.group(2))) if match else (token, None)
+        part = mapping.canonical(name)
+        if part is not None:
+            return part, figure
+    return None, None
+
+
+def _merge_unknown_groups(mesh, face_code, group_code, names, warnings) -> np.ndarray:
+    """Give each unknown group's faces to the known part nearest to most of its vertices."""
+    unknown_groups = [g for g in np.unique(mesh.face_group).tolist() if group_code[g] < 0]
+    if not unknown_groups:
+        return face_code
+    known_faces = np.flatnonzero(face_code >= 0)
+    known_vertices, owner_face = _face_vertices(mesh, known_faces, with_owner=True)
+    tree = cKDTree(mesh.vertices[known_vertices])
+    owner_code = face_code[known_faces][owner_face]
+    face_code = face_code.copy()
+    for group in unknown_groups:
+        faces = np.flatnonzero(mesh.face_group == group)
+        _, nearest = tree.query(mesh.vertices[_face_vertices(mesh, faces)])
+        target = int(np.bincount(owner_code[nearest]).argmax())
+        face_code[faces] = target
+        name = " ".join(mesh.group_names[group])
+        warnings.append(
+            f"unknown group '{name}' (line {mesh.group_lines[group]}): its {len(faces)} faces join {names[target]}"
+        )
+    return face_code
+
+
+def _face_vertices(mesh: Mesh, faces: np.ndarray, with_owner: bool = False):
+    """The distinct vertices of the given faces (and, for each, the position in faces of one that uses it)."""
+    corners, _ = mesh.corners(faces)
+    vertices, first = np.unique(mesh.corner_vertex[corners], return_index=True)
+    if not with_owner:
+        return vertices
+    face_of_corner = np.repeat(np.arange(len(faces)), mesh.face_sizes()[faces])
+    return vertices, face_of_corner[first]
+
+
+def _build_parts(mesh: Mesh, mapping: PartMap, names: list[str], face_code: np.ndarray) -> dict[str, Part]:
+    order = np.argsort(face_code, kind="stable")
+    bounds = np.searchsorted(face_code[order], np.arange(len(names) + 1))
+    present = [name for i, name in enumerate(names) if bounds[i + 1] > bounds[i]]
+    spine_joint = next((mapping.parts[n].joint for n in names if mapping.parts[n].spine), None)
+    lowest_spine = next((n for n in present if mapping.parts[n].spine), None)
+    parts = {}
+    for name in present:
+        i = names.index(name)
+        faces = order[bounds[i]:bounds[i + 1]]
+        definition = mapping.parts[name]
+        parts[name] = Part(
+            name=name,
+            parent=_present_ancestor(mapping, definition.parent, set(present)),
+            joint=spine_joint if name == lowest_spine else definition.joint,
+            faces=faces,
+            vertices=_face_vertices(mesh, faces),
+            groups=sorted({" ".join(mesh.group_names[g]) for g in np.unique(mesh.face_group[faces]).tolist()}),
+            spine=definition.spine,
+        )
+    parents = {p.parent for p in parts.values()}
+    for part in parts.values():
+        part.end_site = None if part.name in parents else mapping.parts[part.name].end_site
+    return parts
+
+
+def _present_ancestor(mapping: PartMap, parent: str | None, present: set[str]) -> str | None:
+    while parent is not None and parent not in present:
+        parent = mapping.parts[parent].parent
+    return parent
+
+
+def _check_root(parts: dict[str, Part], mesh: Mesh) -> None:
+    roots = [p.name for p in parts.values() if p.parent is None]
+    if len(roots) > 1:
+        raise ConversionError(
+            f"the parts {', '.join(roots)} have no common ancestor; the figure needs a hip", mesh.source
+        )

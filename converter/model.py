@@ -1,0 +1,186 @@
+"""The data that flows forward through the pipeline stages.
+
+read_obj gives a Mesh; map_parts a Figure; units rescales it; extract_joints
+a Skeleton; build_humanoid a Humanoid; animate a Motion.  Arrays are numpy;
+vertex positions are float64 and face indices 0-based.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass
+class Mesh:
+    """A polygon mesh as read from a file, faces stored as flat corner arrays.
+
+    Face ``i`` has the corners ``face_start[i]:face_start[i + 1]``; each corner
+    has a vertex index and, when the file gave them, a texture coordinate and a
+    normal index (-1 where a face has none).
+    """
+
+    source: str
+    vertices: np.ndarray
+    face_start: np.ndarray
+    corner_vertex: np.ndarray
+    face_group: np.ndarray
+    group_names: list[tuple[str, ...]]
+    group_lines: list[int]
+    texcoords: np.ndarray | None = None
+    normals: np.ndarray | None = None
+    corner_texcoord: np.ndarray | None = None
+    corner_normal: np.ndarray | None = None
+
+    @property
+    def face_count(self) -> int:
+        return len(self.face_start) - 1
+
+    def face_sizes(self) -> np.ndarray:
+        return np.diff(self.face_start)
+
+    def corners(self, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The corner indices of the given faces, in order, and each face's size."""
+        starts = self.face_start[faces]
+        sizes = self.face_start[faces + 1] - starts
+        offsets = np.cumsum(sizes) - sizes
+        return np.repeat(starts - offsets, sizes) + np.arange(int(sizes.sum())), sizes
+
+
+@dataclass
+class Part:
+    """One body part: a Poser part name, its faces and the H-Anim joint at its proximal end."""
+
+    name: str
+    parent: str | None
+    joint: str
+    faces: np.ndarray
+    vertices: np.ndarray
+    groups: list[str]
+    end_site: str | None = None
+    spine: bool = False
+
+
+@dataclass
+class Units:
+    name: str
+    metres_per_unit: float
+    detected: bool
+    height_in_units: float
+
+
+@dataclass
+class Figure:
+    """A mesh cut into H-Anim-mapped parts, parents listed before their children."""
+
+    mesh: Mesh
+    parts: dict[str, Part]
+    hanim_version: str
+    warnings: list[str] = field(default_factory=list)
+    units: Units | None = None
+
+    @property
+    def height(self) -> float:
+        v = self.mesh.vertices
+        return float(v[:, 1].max() - v[:, 1].min()) if len(v) else 0.0
+
+    def children(self, part: str) -> list[str]:
+        return [p.name for p in self.parts.values() if p.parent == part]
+
+
+@dataclass
+class Joint:
+    """A joint centre found by extract_joints, with the evidence it rests on."""
+
+    part: str
+    name: str
+    centre: np.ndarray
+    radius: float
+    boundary_size: int
+    method: str
+    confidence: float = 1.0
+
+
+@dataclass
+class Site:
+    name: str
+    part: str
+    position: np.ndarray
+
+
+@dataclass
+class Skeleton:
+    root: np.ndarray
+    joints: dict[str, Joint]
+    sites: list[Site]
+    warnings: list[str] = field(default_factory=list)
+
+
+@dataclass
+class Geometry:
+    """One segment's IndexedFaceSet: local coordinates and -1 terminated index lists."""
+
+    points: np.ndarray
+    coord_index: np.ndarray
+    normals: np.ndarray | None = None
+    normal_index: np.ndarray | None = None
+    texcoords: np.ndarray | None = None
+    texcoord_index: np.ndarray | None = None
+
+
+@dataclass
+class Segment:
+    name: str
+    part: str
+    geometry: Geometry | None
+    sites: list[Site] = field(default_factory=list)
+
+
+@dataclass
+class HumanoidJoint:
+    name: str
+    centre: np.ndarray
+    parent: str | None
+    segment: Segment | None
+    children: list[str] = field(default_factory=list)
+
+
+@dataclass
+class Humanoid:
+    """An H-Anim humanoid: joints in depth-first order, the root first."""
+
+    name: str
+    version: str
+    info: list[str]
+    joints: list[HumanoidJoint]
+    bounds: np.ndarray
+    warnings: list[str] = field(default_factory=list)
+
+    def joint(self, name: str) -> HumanoidJoint:
+        return next(j for j in self.joints if j.name == name)
+
+    @property
+    def segments(self) -> list[Segment]:
+        return [j.segment for j in self.joints if j.segment is not None]
+
+    @property
+    def sites(self) -> list[Site]:
+        return [s for seg in self.segments for s in seg.sites]
+
+
+@dataclass
+class Interpolator:
+    """Key rotations of one joint, as axis-angle rows (x, y, z, angle)."""
+
+    joint: str
+    key: np.ndarray
+    key_value: np.ndarray
+
+
+@dataclass
+class Motion:
+    name: str
+    cycle_interval: float
+    loop: bool
+    interpolators: list[Interpolator]

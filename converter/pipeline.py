@@ -1,0 +1,159 @@
+"""The whole conversion: run the stages in order and write the result atomically."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+import threading
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from lxml import etree
+
+from . import formats
+from .animate import animate, can_salute
+from .build_humanoid import build_humanoid, humanoid_name
+from .errors import ConversionError
+from .extract_joints import extract_joints
+from .map_parts import map_parts, part_map
+from .model import Figure, Humanoid, Motion, Skeleton
+from .units import to_metres
+from .validate import Report, load_schema, schema_file, validate
+from .write_x3d import X3D_VERSIONS, write_x3d
+
+
+@dataclass
+class Options:
+    x3d_version: str = "3.3"
+    units: str = "auto"
+    up: str = "y"
+    part_map: str | Path | None = None
+    schema: str | Path | None = None
+    name: str | None = None
+    animation: str | Path | None = "salute"
+
+
+@dataclass
+class Result:
+    figure: Figure
+    skeleton: Skeleton
+    humanoid: Humanoid
+    motion: Motion | None
+    tree: etree._ElementTree
+    report: Report
+    schema: Path | None
+    data: bytes = b""
+    warnings: list[str] = field(default_factory=list)
+
+
+def convert(source: str | Path, target: str | Path | None, options: Options | None = None) -> Result:
+    """Convert one OBJ file to an X3D file; with target None, only build and check the document."""
+    options = options or Options()
+    if target is not None:
+        check_writable(target)
+    encode = _encoder(target) if target is not None else None
+    schema_path = schema_file(options.x3d_version, options.schema)
+    schema_loader = _Background(load_schema, schema_path) if schema_path else None
+    result = build(source, options)
+    schema = schema_loader.result() if schema_loader else None
+    report = validate(result.tree, schema, str(target or source))
+    result.report, result.schema = report, schema_path
+    if not report.ok:
+        first = report.problems[0]
+        more = f" (and {len(report.problems) - 1} more)" if len(report.problems) > 1 else ""
+        raise ConversionError(f"the X3D document fails validation: {first}{more}", str(target or source))
+    if encode is not None:
+        result.data = encode(result.tree)
+        write_atomically(target, result.data)
+    return result
+
+
+def build(source: str | Path, options: Options) -> Result:
+    """Every stage up to the X3D tree, without validating or writing it."""
+    version = X3D_VERSIONS[options.x3d_version]
+    read = formats.reader_for(source) or formats.READERS[".obj"]
+    mesh = read(source)
+    figure = map_parts(mesh, version.hanim, part_map(version.hanim, options.part_map))
+    figure = to_metres(figure, options.units, options.up)
+    skeleton = extract_joints(figure)
+    units = figure.units
+    info = [
+        f"height={figure.height:.3f}",
+        f"source={Path(source).name}",
+        f"sourceUnits={units.name}" + (" (detected)" if units.detected else ""),
+    ]
+    humanoid = build_humanoid(figure, skeleton, options.name or humanoid_name(str(source)), info)
+    warnings = list(humanoid.warnings)
+    animation = options.animation
+    if animation == "salute" and not can_salute(humanoid):
+        warnings.append("no salute: the figure lacks a right arm or a head")
+        animation = None
+    motion = animate(humanoid, animation)
+    tree = write_x3d(humanoid, motion, options.x3d_version, meta={"source": Path(source).name})
+    return Result(figure, skeleton, humanoid, motion, tree, Report(str(source)), None, warnings=warnings)
+
+
+def _encoder(target: str | Path):
+    encode = formats.encoder_for(target)
+    if encode is None:
+        known = ", ".join(formats.ENCODERS)
+        raise ConversionError(f"unknown output format; the file name must end in {known}", str(target))
+    return encode
+
+
+def check_writable(target: str | Path) -> None:
+    """Fail before any work when the output cannot be written."""
+    path = Path(target)
+    if path.is_dir():
+        raise ConversionError("the output is a directory", str(path))
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        raise ConversionError("the output folder does not exist", str(path))
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise ConversionError("the output folder is not writable", str(path))
+    if path.exists() and not os.access(path, os.W_OK):
+        raise ConversionError("the output file is not writable", str(path))
+
+
+def write_atomically(target: str | Path, data: bytes) -> None:
+    """Write to a temporary file beside the target, then rename it: never a partial file."""
+    path = Path(target)
+    folder = path.parent if str(path.parent) else Path(".")
+    try:
+        handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
+    except OSError as e:
+        raise ConversionError(f"cannot write the output: {e.strerror}", str(path)) from None
+    try:
+        with os.fdopen(handle, "wb") as f:
+            f.write(data)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(temporary, 0o666 & ~umask)
+        os.replace(temporary, path)
+    except BaseException as e:
+        if os.path.exists(temporary):
+            os.unlink(temporary)
+        if isinstance(e, OSError):
+            raise ConversionError(f"cannot write the output: {e.strerror}", str(path)) from None
+        raise
+
+
+class _Background:
+    """Run a function in a thread: lxml compiles an XSD without holding the GIL."""
+
+    def __init__(self, function, *args):
+        self._value = self._error = None
+        self._thread = threading.Thread(target=self._run, args=(function, args), daemon=True)
+        self._thread.start()
+
+    def _run(self, function, args):
+        try:
+            self._value = function(*args)
+        except BaseException as e:  # handed to the caller in result()
+            self._error = e
+
+    def result(self):
+        self._thread.join()
+        if self._error is not None:
+            raise self._error
+        return self._value

@@ -1,0 +1,75 @@
+"""Stage 3: bring the figure into H-Anim's frame: metres, Y up.
+
+With ``auto`` the unit is the one that makes the figure's height that of a
+person, 1.2 to 2.2 m; the ranges of the units don't overlap, so at most one
+fits.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from .errors import ConversionError
+from .model import Figure, Units
+
+METRES_PER_UNIT = {
+    "m": 1.0,
+    "dm": 0.1,
+    "cm": 0.01,
+    "mm": 0.001,
+    "in": 0.0254,
+    "pnu": 2.62128,  # Poser native unit: 8.6 feet
+}
+UNIT_NAMES = ("auto", *METRES_PER_UNIT)
+PERSON_HEIGHT = (1.2, 2.2)
+UP_AXES = ("y", "z")
+
+
+def detect_unit(height: float) -> tuple[str, bool]:
+    """The unit in which ``height`` is a person's height, and whether one fits at all."""
+    low, high = PERSON_HEIGHT
+    for name, scale in METRES_PER_UNIT.items():
+        if low <= height * scale <= high:
+            return name, True
+    # nothing fits: take the unit that comes nearest the range, by ratio
+    def miss(name: str) -> float:
+        metres = height * METRES_PER_UNIT[name]
+        return max(low / metres, metres / high)
+    return min(METRES_PER_UNIT, key=miss), False
+
+
+def to_metres(figure: Figure, units: str = "auto", up: str = "y") -> Figure:
+    """The figure with its mesh in metres and Y up."""
+    if units not in UNIT_NAMES:
+        raise ValueError(f"unknown unit {units!r}")
+    if up not in UP_AXES:
+        raise ValueError(f"unknown up axis {up!r}")
+    mesh = figure.mesh
+    vertices = mesh.vertices
+    normals = mesh.normals
+    if up == "z":
+        # Z-up to Y-up keeps the frame right-handed: (x, y, z) -> (x, z, -y)
+        vertices = vertices[:, [0, 2, 1]] * np.array([1.0, 1.0, -1.0])
+        if normals is not None:
+            normals = normals[:, [0, 2, 1]] * np.array([1.0, 1.0, -1.0])
+    height = float(np.ptp(vertices[:, 1])) if len(vertices) else 0.0
+    if not height > 0:
+        raise ConversionError("the figure has no height: all vertices lie in one horizontal plane", mesh.source)
+    warnings = list(figure.warnings)
+    detected = units == "auto"
+    name = units
+    if detected:
+        name, fits = detect_unit(height)
+        if not fits:
+            metres = height * METRES_PER_UNIT[name]
+            warnings.append(
+                f"height {height:g} fits no unit for a 1.2-2.2 m person; taking {name} ({metres:.2f} m). "
+                "Use --units to say which."
+            )
+    scale = METRES_PER_UNIT[name]
+    mesh = dataclasses.replace(mesh, vertices=vertices * scale, normals=normals)
+    return dataclasses.replace(
+        figure, mesh=mesh, warnings=warnings, units=Units(name, scale, detected, height)
+    )

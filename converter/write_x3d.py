@@ -1,0 +1,240 @@
+"""Stage 7: the X3D scene graph of a humanoid and its motion, as an lxml tree.
+
+The tree is the XML encoding (ISO/IEC 19776-1); the writers in formats/
+serialise it as XML or re-encode it.  Builders are named after the nodes
+they make and grouped by the X3D component that defines them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from lxml import etree
+
+from . import __version__
+from .model import Geometry, Humanoid, HumanoidJoint, Motion, Segment, Site
+from .x3d_fields import COORDINATE_DECIMALS, NORMAL_DECIMALS, TEXCOORD_DECIMALS, mf, mf_string, rotation, vec3
+
+
+@dataclass(frozen=True)
+class X3DVersion:
+    """What an X3D edition calls the H-Anim component and which H-Anim it carries."""
+
+    x3d: str
+    hanim: str
+    component: str
+    humanoid_version: str
+
+
+X3D_VERSIONS = {
+    "3.3": X3DVersion("3.3", "1.0", "H-Anim", "1.0"),
+    "4.0": X3DVersion("4.0", "2.0", "HAnim", "2.0"),
+}
+
+SKIN_COLOUR = "0.8 0.62 0.5"
+FIELD_OF_VIEW = 0.785398  # the X3D default, pi / 4
+_XSI = "http://www.w3.org/2001/XMLSchema-instance"
+
+
+def write_x3d(humanoid: Humanoid, motion: Motion | None = None, x3d_version: str = "3.3",
+              title: str | None = None, meta: dict[str, str] | None = None) -> etree._ElementTree:
+    """The X3D document of the humanoid, animated by motion when given."""
+    version = X3D_VERSIONS[x3d_version]
+    root = X3D(version, title or humanoid.name, meta or {})
+    scene = etree.SubElement(root, "Scene")
+    scene.append(WorldInfo(title or humanoid.name))
+    scene.append(NavigationInfo())
+    scene.append(Background())
+    for viewpoint in viewpoints(humanoid.bounds):
+        scene.append(viewpoint)
+    scene.append(HAnimHumanoid(humanoid, version))
+    if motion is not None:
+        for node in animation_nodes(motion):
+            scene.append(node)
+    return etree.ElementTree(root)
+
+
+def doctype(x3d_version: str) -> str:
+    return (f'<!DOCTYPE X3D PUBLIC "ISO//Web3D//DTD X3D {x3d_version}//EN" '
+            f'"https://www.web3d.org/specifications/x3d-{x3d_version}.dtd">')
+
+
+def def_name(name: str) -> str:
+    return "hanim_" + name
+
+
+# Core component
+
+
+def X3D(version: X3DVersion, title: str, meta: dict[str, str]) -> etree._Element:
+    root = etree.Element("X3D", nsmap={"xsd": _XSI})
+    root.set("profile", "Immersive")
+    root.set("version", version.x3d)
+    root.set(f"{{{_XSI}}}noNamespaceSchemaLocation", f"https://www.web3d.org/specifications/x3d-{version.x3d}.xsd")
+    head = etree.SubElement(root, "head")
+    etree.SubElement(head, "component", name=version.component, level="1")
+    etree.SubElement(head, "meta", name="title", content=title)
+    for name, content in {"generator": f"poser2hanim {__version__}", **meta}.items():
+        etree.SubElement(head, "meta", name=name, content=content)
+    return root
+
+
+def WorldInfo(title: str) -> etree._Element:
+    return etree.Element("WorldInfo", title=title)
+
+
+def ROUTE(from_node: str, from_field: str, to_node: str, to_field: str) -> etree._Element:
+    return etree.Element("ROUTE", fromNode=from_node, fromField=from_field, toNode=to_node, toField=to_field)
+
+
+# Navigation and Environmental effects components
+
+
+def NavigationInfo() -> etree._Element:
+    return etree.Element("NavigationInfo", type='"EXAMINE" "ANY"')
+
+
+def Background() -> etree._Element:
+    return etree.Element("Background", skyColor="0.92 0.93 0.95")
+
+
+def viewpoints(bounds: np.ndarray) -> list[etree._Element]:
+    """A front and a side Viewpoint that frame the whole figure."""
+    centre = bounds.mean(axis=0)
+    size = bounds[1] - bounds[0]
+    # fit the taller of height and width into the field of view, with a margin
+    distance = 1.15 * max(size[1], size[0], size[2]) / 2 / np.tan(FIELD_OF_VIEW / 2)
+    front = centre + np.array([0.0, 0.0, size[2] / 2 + distance])
+    side = centre + np.array([size[0] / 2 + distance, 0.0, 0.0])
+    return [
+        Viewpoint("Front", front, np.array([0.0, 0.0, 1.0, 0.0]), centre),
+        Viewpoint("Left side", side, np.array([0.0, 1.0, 0.0, np.pi / 2]), centre),
+    ]
+
+
+def Viewpoint(description: str, position: np.ndarray, orientation: np.ndarray, centre: np.ndarray) -> etree._Element:
+    return etree.Element(
+        "Viewpoint", description=description, position=vec3(position), orientation=rotation(orientation),
+        centerOfRotation=vec3(centre), fieldOfView=f"{FIELD_OF_VIEW}",
+    )
+
+
+# H-Anim component
+
+
+def HAnimHumanoid(humanoid: Humanoid, version: X3DVersion) -> etree._Element:
+    node = etree.Element("HAnimHumanoid", DEF=_humanoid_def(humanoid), name=humanoid.name,
+                         version=version.humanoid_version)
+    if humanoid.info:
+        node.set("info", mf_string(humanoid.info))
+    joints = {j.name: j for j in humanoid.joints}
+    skeleton = HAnimJoint(joints, humanoid.joints[0].name, _Appearance())
+    skeleton.set("containerField", "skeleton")
+    node.append(skeleton)
+    for joint in humanoid.joints:
+        node.append(_use("HAnimJoint", joint.name, "joints"))
+    for segment in humanoid.segments:
+        node.append(_use("HAnimSegment", segment.name, "segments"))
+    for site in humanoid.sites:
+        node.append(_use("HAnimSite", site.name, "sites"))
+    return node
+
+
+def HAnimJoint(joints: dict[str, HumanoidJoint], name: str, appearance: "_Appearance") -> etree._Element:
+    joint = joints[name]
+    node = etree.Element("HAnimJoint", DEF=def_name(joint.name), name=joint.name, center=vec3(joint.centre))
+    if joint.segment is not None:
+        node.append(HAnimSegment(joint.segment, appearance))
+    for child in joint.children:
+        node.append(HAnimJoint(joints, child, appearance))
+    return node
+
+
+def HAnimSegment(segment: Segment, appearance: "_Appearance") -> etree._Element:
+    node = etree.Element("HAnimSegment", DEF=def_name(segment.name), name=segment.name)
+    if segment.geometry is not None:
+        node.append(Shape(segment.geometry, appearance))
+    for site in segment.sites:
+        node.append(HAnimSite(site))
+    return node
+
+
+def HAnimSite(site: Site) -> etree._Element:
+    return etree.Element("HAnimSite", DEF=def_name(site.name), name=site.name, translation=vec3(site.position))
+
+
+def _use(node_type: str, name: str, container: str) -> etree._Element:
+    return etree.Element(node_type, USE=def_name(name), containerField=container)
+
+
+def _humanoid_def(humanoid: Humanoid) -> str:
+    taken = {j.name for j in humanoid.joints} | {s.name for s in humanoid.segments} | {s.name for s in humanoid.sites}
+    return def_name(humanoid.name if humanoid.name not in taken else humanoid.name + "_humanoid")
+
+
+# Shape, Rendering, Geometry3D and Texturing components
+
+
+class _Appearance:
+    """One skin Appearance: DEF where it first appears, USE after."""
+
+    name = "SkinAppearance"
+
+    def __init__(self):
+        self.defined = False
+
+    def node(self) -> etree._Element:
+        if self.defined:
+            return etree.Element("Appearance", USE=self.name)
+        self.defined = True
+        appearance = etree.Element("Appearance", DEF=self.name)
+        etree.SubElement(appearance, "Material", diffuseColor=SKIN_COLOUR, specularColor="0.1 0.1 0.1", shininess="0.1")
+        return appearance
+
+
+def Shape(geometry: Geometry, appearance: _Appearance) -> etree._Element:
+    node = etree.Element("Shape")
+    node.append(appearance.node())
+    node.append(IndexedFaceSet(geometry))
+    return node
+
+
+def IndexedFaceSet(geometry: Geometry) -> etree._Element:
+    # Poser meshes are open at the seams and not always wound one way: draw both sides
+    node = etree.Element("IndexedFaceSet", solid="false", coordIndex=mf(geometry.coord_index))
+    if geometry.normals is not None:
+        node.set("normalIndex", mf(geometry.normal_index))
+    else:
+        node.set("creaseAngle", "1.2")
+    if geometry.texcoords is not None:
+        node.set("texCoordIndex", mf(geometry.texcoord_index))
+    etree.SubElement(node, "Coordinate", point=mf(geometry.points, COORDINATE_DECIMALS))
+    if geometry.normals is not None:
+        etree.SubElement(node, "Normal", vector=mf(geometry.normals, NORMAL_DECIMALS))
+    if geometry.texcoords is not None:
+        etree.SubElement(node, "TextureCoordinate", point=mf(geometry.texcoords, TEXCOORD_DECIMALS))
+    return node
+
+
+# Time and Interpolation components
+
+
+def animation_nodes(motion: Motion) -> list[etree._Element]:
+    clock = f"{motion.name}Clock"
+    nodes = [TimeSensor(clock, motion.cycle_interval, motion.loop)]
+    routes = []
+    for interpolator in motion.interpolators:
+        name = f"{interpolator.joint}_{motion.name}"
+        nodes.append(OrientationInterpolator(name, interpolator.key, interpolator.key_value))
+        routes.append(ROUTE(clock, "fraction_changed", name, "set_fraction"))
+        routes.append(ROUTE(name, "value_changed", def_name(interpolator.joint), "set_rotation"))
+    return nodes + routes
+
+
+def TimeSensor(name: str, cycle_interval: float, loop: bool) -> etree._Element:
+    return etree.Element("TimeSensor", DEF=name, cycleInterval=f"{cycle_interval:g}", loop="true" if loop else "false")
+
+
+def OrientationInterpolator(name: str, key: np.ndarray, key_value: np.ndarray) -> etree._Element:
+    return etree.Element("OrientationInterpolator", DEF=name, key=mf(key, 6), keyValue=mf(key_value, 6))

@@ -1,0 +1,137 @@
+"""X3D field values as text (ISO/IEC 19775-1, 5 Field type reference).
+
+Numbers are formatted by numpy as digit arrays, not one by one: a mesh's
+coordinates are millions of numbers.  Each number is written with a fixed
+number of decimals, then trailing zeros, a bare point and the sign of zero
+are dropped, so equal inputs always give equal bytes.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+_DIGITS = np.frombuffer(b"0123456789", dtype=np.uint8)
+_SPACE, _MINUS, _POINT, _NEWLINE = 32, 45, 46, 10
+
+COORDINATE_DECIMALS = 6  # micrometres
+NORMAL_DECIMALS = 4
+TEXCOORD_DECIMALS = 6
+ANGLE_DECIMALS = 6
+
+
+def _four_digit_table() -> np.ndarray:
+    """The digits of 0000 .. 9999, each as four bytes read as one uint32."""
+    n = np.arange(10_000)
+    digits = _DIGITS[np.stack([n // 1000, n // 100 % 10, n // 10 % 10, n % 10], axis=1)]
+    return np.ascontiguousarray(digits).view(np.uint32).ravel()
+
+
+def _trailing_zero_table(decimals: int) -> np.ndarray:
+    """For each fraction 0 .. 10^decimals - 1, how many of its decimals are trailing zeros."""
+    n = np.arange(10 ** decimals)
+    zeros = np.zeros(len(n), dtype=np.int8)
+    for k in range(1, decimals + 1):
+        zeros += n % 10 ** k == 0
+    return zeros
+
+
+_FOUR_DIGITS = _four_digit_table()
+_TRAILING_ZEROS: dict[int, np.ndarray] = {}
+_BLOCK = 3 * 4 * 4096  # numbers formatted at a time: small enough to stay in cache
+
+
+def number_bytes(values: np.ndarray, decimals: int, row_length: int = 0, row_end: int = _SPACE) -> bytes:
+    """Numbers separated by spaces; after every ``row_length`` numbers ``row_end`` instead.
+
+    Floats get ``decimals`` decimals (fewer where they end in zeros); integers none.
+    """
+    values = np.asarray(values).ravel()
+    if values.dtype.kind == "f" and not np.isfinite(values).all():
+        raise ValueError("cannot write NaN or infinity as an X3D number")
+    if values.dtype.kind != "f":
+        decimals = 0
+    if decimals and decimals not in _TRAILING_ZEROS:
+        _TRAILING_ZEROS[decimals] = _trailing_zero_table(decimals)
+    block = _BLOCK - _BLOCK % row_length if row_length else _BLOCK
+    blocks = [_format_block(values[i:i + block], decimals, row_length, row_end) for i in range(0, len(values), block)]
+    return b" ".join(blocks) if not row_length else bytes([row_end]).join(blocks)
+
+
+def _format_block(values: np.ndarray, decimals: int, row_length: int, row_end: int) -> bytes:
+    count = len(values)
+    scaled = np.rint(values * 10.0 ** decimals).astype(np.int64) if decimals else values.astype(np.int64)
+    magnitude = np.abs(scaled)
+    whole, fraction = _divide(magnitude, 10 ** decimals) if decimals else (magnitude, None)
+    groups = max(1, -(-len(str(int(whole.max()))) // 4))
+    width = 4 * groups
+    columns = 1 + width + (1 + decimals if decimals else 0) + 1
+    chars = np.empty((count, columns), dtype=np.uint8)
+    keep = np.empty((count, columns), dtype=bool)
+    chars[:, 0] = _MINUS
+    keep[:, 0] = scaled < 0
+    _put_digits(chars[:, 1:1 + width], whole, groups)
+    used = np.ones(count, dtype=np.int64)  # significant digits of the whole part, at least one
+    for k in range(1, width):
+        used += whole >= 10 ** k
+    np.greater_equal(np.arange(width), (width - used)[:, None], out=keep[:, 1:1 + width])
+    if decimals:
+        point = 1 + width
+        fraction_used = decimals - _TRAILING_ZEROS[decimals][fraction]
+        chars[:, point] = _POINT
+        keep[:, point] = fraction_used > 0
+        fraction_groups = -(-decimals // 4)
+        digits = np.empty((count, 4 * fraction_groups), dtype=np.uint8)
+        _put_digits(digits, fraction, fraction_groups)
+        chars[:, point + 1:point + 1 + decimals] = digits[:, 4 * fraction_groups - decimals:]
+        np.less(np.arange(decimals), fraction_used[:, None], out=keep[:, point + 1:point + 1 + decimals])
+    chars[:, -1] = _SPACE
+    if row_length:
+        chars[row_length - 1::row_length, -1] = row_end
+    keep[:, -1] = True
+    return chars[keep][:-1].tobytes()
+
+
+def _put_digits(target: np.ndarray, numbers: np.ndarray, groups: int) -> None:
+    """Write numbers as zero-padded digits into target's columns, four at a time from the right."""
+    rest = numbers
+    for g in range(groups - 1, -1, -1):
+        rest, four = _divide(rest, 10_000) if g else (None, rest)
+        target[:, 4 * g:4 * g + 4] = _FOUR_DIGITS[four].view(np.uint8).reshape(len(numbers), 4)
+
+
+def _divide(numbers: np.ndarray, divisor: int) -> tuple[np.ndarray, np.ndarray]:
+    """Quotient and remainder of non-negative integers: float division, corrected, beats int64's."""
+    quotient = np.floor(numbers / float(divisor)).astype(np.int64)
+    remainder = numbers - quotient * divisor
+    under, over = remainder < 0, remainder >= divisor
+    quotient += over.astype(np.int64) - under
+    remainder += divisor * (under.astype(np.int64) - over)
+    return quotient, remainder
+
+
+def mf(values: np.ndarray, decimals: int = 0) -> str:
+    """An MF or SF numeric field: MFVec3f, MFInt32, SFRotation and the like."""
+    return number_bytes(values, decimals).decode("ascii")
+
+
+def vec3(value: np.ndarray) -> str:
+    return mf(value, COORDINATE_DECIMALS)
+
+
+def rotation(value: np.ndarray) -> str:
+    """An SFRotation (axis x y z, angle)."""
+    return mf(value, ANGLE_DECIMALS)
+
+
+def mf_string(values: list[str]) -> str:
+    """An MFString in XML attribute form: each string quoted, quotes and backslashes escaped."""
+    return " ".join('"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"' for s in values)
+
+
+def table_bytes(rows: np.ndarray, decimals: int, prefix: bytes) -> bytes:
+    """Rows of numbers as lines of text, each line starting with prefix (as OBJ's 'v ')."""
+    rows = np.asarray(rows)
+    if not len(rows):
+        return b""
+    text = number_bytes(rows, decimals, row_length=rows.shape[1], row_end=_NEWLINE) + b"\n"
+    return prefix + text.replace(b"\n", b"\n" + prefix)[: -len(prefix)]

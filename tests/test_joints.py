@@ -1,0 +1,126 @@
+"""Stages 3 and 4: units, up axis, and the joint centres against authored and generated truth."""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+
+import numpy as np
+import pytest
+
+from conftest import joint_errors, require_shared, sample_figure, sample_names, shared_figure, shared_models
+from converter.errors import ConversionError
+from converter.extract_joints import extract_joints
+from converter.formats import obj
+from converter.map_parts import map_parts
+from converter.units import METRES_PER_UNIT, detect_unit, to_metres
+
+
+def paper_method_table() -> dict[str, tuple[float, float]]:
+    """The literal paper method's median and worst error per figure, from ../shared/models/README.md."""
+    text = require_shared("models", "README.md").read_text()
+    rows = re.findall(r"^\|\s*(\w+)\s*\|\s*([\d.]+)\s*\|\s*([\d.]+)\s*\|\s*$", text, re.M)
+    table = {}
+    for short, median, worst in rows:
+        folder = next((m for m in shared_models() if m.endswith(short)), None)
+        if folder:
+            table[folder] = (float(median), float(worst))
+    return table
+
+
+def skeleton_of(path):
+    figure = map_parts(obj.read(path))
+    return figure, extract_joints(figure)
+
+
+@pytest.mark.parametrize("name", shared_models())
+def test_shared_figures_joint_error(name):
+    figure = shared_figure(name)
+    _, skeleton = skeleton_of(figure.obj)
+    errors = joint_errors(figure, skeleton)
+    paper_median, _ = paper_method_table()[name]
+    median = float(np.median(list(errors.values())))
+    assert set(errors) <= set(skeleton.joints), "no joint may be missing"
+    assert median <= 1.25 * paper_median, f"median {median:.2f} % vs the paper method's {paper_median:.2f} %"
+
+
+@pytest.mark.parametrize("name", sample_names())
+def test_samples_joint_error(name):
+    figure = sample_figure(name)
+    _, skeleton = skeleton_of(figure.obj)
+    errors = joint_errors(figure, skeleton)
+    assert set(figure.scored_joints()) <= set(skeleton.joints)
+    assert np.median(list(errors.values())) < 1.0, errors
+    assert max(errors.values()) < 3.0, max(errors, key=errors.get)
+
+
+def test_welded_and_unwelded_samples_agree():
+    welded, unwelded = sample_figure("welded"), sample_figure("unwelded")
+    scale = METRES_PER_UNIT[welded.truth["units"]] / METRES_PER_UNIT[unwelded.truth["units"]]
+    _, a = skeleton_of(welded.obj)
+    _, b = skeleton_of(unwelded.obj)
+    gaps = [np.linalg.norm(a.joints[p].centre * scale - b.joints[p].centre) / unwelded.height * 100 for p in b.joints]
+    assert max(gaps) < 0.5
+
+
+def test_boundary_sets_are_recorded():
+    _, skeleton = skeleton_of(require_shared("models", "makehuman", "makehuman.obj"))
+    for joint in skeleton.joints.values():
+        assert joint.boundary_size > 0 and joint.radius > 0
+    assert skeleton.joints["lForeArm"].name == "l_elbow"
+
+
+def test_end_sites_are_the_farthest_vertices():
+    figure, skeleton = skeleton_of(require_shared("models", "makehuman", "makehuman.obj"))
+    sites = {s.name: s for s in skeleton.sites}
+    assert set(sites) >= {"skull_tip", "l_index_distal_tip", "r_forefoot_tip", "l_thumb_distal_tip"}
+    tip = sites["l_index_distal_tip"].position
+    points = figure.mesh.vertices[figure.parts["lIndex3"].vertices]
+    centre = skeleton.joints["lIndex3"].centre
+    assert np.isclose(np.linalg.norm(tip - centre), np.linalg.norm(points - centre, axis=1).max())
+    assert sites["skull_tip"].position[1] > skeleton.joints["head"].centre[1]
+
+
+@pytest.mark.parametrize("unit", list(METRES_PER_UNIT))
+def test_units_are_detected_from_the_height(unit):
+    for metres in (1.25, 1.6, 1.75, 2.1):
+        assert detect_unit(metres / METRES_PER_UNIT[unit]) == (unit, True)
+
+
+def test_makehuman_is_decimetres_and_comes_out_in_metres():
+    figure = to_metres(map_parts(obj.read(require_shared("models", "makehuman", "makehuman.obj"))))
+    assert figure.units.name == "dm" and figure.units.detected
+    assert figure.height == pytest.approx(1.66589, rel=1e-6)
+
+
+def test_given_units_and_z_up():
+    mesh = obj.read(require_shared("models", "KoreanCharacter01Jin", "KoreanCharacter01Jin.obj"))
+    figure = map_parts(mesh)
+    in_cm = to_metres(figure, "cm")
+    assert in_cm.height == pytest.approx(figure.height / 100)
+    z_up = dataclasses.replace(figure, mesh=dataclasses.replace(mesh, vertices=mesh.vertices[:, [0, 2, 1]] * [1, -1, 1]))
+    back = to_metres(z_up, "auto", "z")
+    assert np.allclose(back.mesh.vertices, to_metres(figure).mesh.vertices)
+
+
+def test_a_flat_figure_is_an_error():
+    mesh = obj.read(require_shared("models", "KoreanCharacter01Jin", "KoreanCharacter01Jin.obj"))
+    flat = dataclasses.replace(mesh, vertices=mesh.vertices * [1, 0, 1])
+    with pytest.raises(ConversionError, match="no height"):
+        to_metres(map_parts(flat))
+
+
+def test_posture_does_not_matter():
+    """Joint centres follow the parts when the whole figure is turned and moved."""
+    path = require_shared("models", "KoreanCharacter03Hyun", "KoreanCharacter03Hyun.obj")
+    mesh = obj.read(path)
+    angle = 0.7
+    turn = np.array([[np.cos(angle), 0, np.sin(angle)], [0, 1, 0], [-np.sin(angle), 0, np.cos(angle)]])
+    moved = dataclasses.replace(mesh, vertices=mesh.vertices @ turn.T + [3, 0, -2])
+    _, a = skeleton_of(path)
+    b = extract_joints(map_parts(moved))
+    for part in a.joints:
+        assert np.allclose(a.joints[part].centre @ turn.T + [3, 0, -2], b.joints[part].centre, atol=1e-9)
+
+
+
