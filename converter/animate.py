@@ -247,6 +247,7 @@ TOUCH = 0.03  # the hand is at the touch when its tip is this fraction of the he
 NEAR_SURFACE = 0.02  # a point is judged inside or out only this fraction of the height from a surface
 EXACT_CANDIDATES = 8  # salute candidates given the exact inside test
 EXACT_TESTS = 32  # suspects given the exact inside test; beyond them the quick test's answer stands
+LATERAL = 0.25  # the elbow is out to the side when its direction from the shoulder has this much of RIGHT
 CLEAR = 0.002  # an arm reaching less than this fraction of the height into the body counts as clear
 # Wrist bends tried, in degrees: flexion about the hand's side axis, deviation about its back normal.
 WRIST_FLEXION = (0, -12, 12, -25, 25, -40, 40)
@@ -274,15 +275,16 @@ def plan_salute(humanoid: Humanoid, body: Body) -> SalutePlan:
         candidates = []
         for _, bends in itertools.groupby(_wrist_bends(arm.rest), key=lambda b: b[0]):
             candidates += _salute_candidates(arm, list(bends), brow, obstacles, away, height)
-            if min(c[0][:2] for c in candidates) <= (CLEAR, CLEAR):
-                break  # a wrist this straight already keeps the arm clear
+            if any(_good(c[0]) for c in candidates):
+                break  # a wrist this straight already does
         candidates.sort(key=lambda c: c[0])
         for quick, plan, points in candidates[:EXACT_CANDIDATES]:
-            exact = (_depth(obstacles, points + away, height, exact=True), _depth(obstacles, points, height, exact=True))
-            score = (round(exact[0], 3), round(exact[1], 3), *quick[2:])
+            score = _score(_depth(obstacles, points + away, height, exact=True),
+                           _depth(obstacles, points, height, exact=True), quick[3], plan.elbow_goal)
+            score = score[:3] + quick[3:]
             if best is None or score < best[0]:
                 best = (score, plan)
-        if best[0][0] <= CLEAR and best[0][1] <= CLEAR:
+        if _good(best[0]):
             break  # touching this close keeps the arm clear
     return best[1]
 
@@ -324,7 +326,6 @@ class _ArmPoints:
 def _salute_candidates(arm: _ArmPoints, bends: list, brow: np.ndarray, obstacles: "Obstacles", away: np.ndarray,
                        height: float) -> list:
     """(quick score, plan, posed arm points) for the wrist bends and every elbow place."""
-    out = _unit(RIGHT + 0.45 * FORWARD)  # upper arm level, out to the side, a little forward
     found = []
     for straightness, bend in bends:
         bent_tip = arm.wrist + bend @ (arm.tip - arm.wrist)
@@ -333,10 +334,23 @@ def _salute_candidates(arm: _ArmPoints, bends: list, brow: np.ndarray, obstacles
             hand = forearm @ bend
             upper_arm = _upper_arm(arm.shoulder, arm.elbow, elbow_goal, forearm)
             points = arm.posed(elbow_goal, upper_arm, forearm, hand)
-            quick = (round(_depth(obstacles, points + away, height), 3), round(_depth(obstacles, points, height), 3),
-                     straightness, -float(_unit(elbow_goal - arm.shoulder) @ out))
+            quick = _score(_depth(obstacles, points + away, height), _depth(obstacles, points, height),
+                           straightness, _unit(elbow_goal - arm.shoulder))
             found.append((quick, arm.plan(brow, elbow_goal, upper_arm, forearm, hand), points))
     return found
+
+
+def _score(ready: float, depth: float, straightness: float, elbow_direction: np.ndarray) -> tuple:
+    """Lower is better: the hand clear while it waits off the brow; the elbow out to the side;
+    shallow at the touch (in steps of half a percent of the height); the wrist straight; the
+    elbow furthest out, level and a little forward."""
+    lateral = float(elbow_direction @ RIGHT) >= LATERAL
+    out = float(elbow_direction @ _unit(RIGHT + 0.45 * FORWARD))
+    return (round(ready, 3), not lateral, int(np.ceil(depth / 0.005 - 1e-9)), straightness, -out)
+
+
+def _good(score: tuple) -> bool:
+    return score[0] <= CLEAR and not score[1] and score[2] <= 1
 
 
 def _depth(obstacles: "Obstacles", points: np.ndarray, height: float, exact: bool = False) -> float:
@@ -514,16 +528,27 @@ def _load_json(path: Path) -> dict:
 
 
 def _key_rotation(body: Body, joint: str, value, path: Path) -> np.ndarray:
-    if isinstance(value, dict) and "euler" in value:
-        angles = np.zeros((body.size, 3))
-        angles[body.index[joint]] = np.radians(np.asarray(value["euler"], float))
-        return axis_angle(body.joint_rotations(angles)[body.index[joint]])
     if isinstance(value, dict) and "axis_angle" in value and len(value["axis_angle"]) == 4:
         return axis_angle(rotation_of(np.asarray(value["axis_angle"], float)))
-    raise ConversionError(f"joint {joint}: a key is {{\"euler\": [a, b, g]}} or {{\"axis_angle\": [x, y, z, angle]}}", str(path))
+    euler = value.get("euler") if isinstance(value, dict) else value
+    try:
+        angles = np.zeros((body.size, 3))
+        angles[body.index[joint]] = np.radians(np.asarray(euler, float).reshape(3))
+    except (TypeError, ValueError):
+        raise ConversionError(
+            f"joint {joint}: a key is [a, b, g] or {{\"euler\": [a, b, g]}} degrees, or {{\"axis_angle\": [x, y, z, angle]}}",
+            str(path)) from None
+    return axis_angle(body.joint_rotations(angles)[body.index[joint]])
 
 
 # Playing a motion back as an X3D browser would
+
+
+def angles_at(humanoid: Humanoid, motion: Motion, fraction: float) -> dict[str, np.ndarray]:
+    """Each animated joint's (alpha, beta, gamma) in degrees relative to rest, at a fraction of the cycle."""
+    body = Body.from_humanoid(humanoid)
+    angles = body.angles_from_rotations(rotations_at(body, motion, fraction))
+    return {i.joint: np.degrees(angles[body.index[i.joint]]) for i in motion.interpolators}
 
 
 def rotations_at(body: Body, motion: Motion, fraction: float) -> np.ndarray:

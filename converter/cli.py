@@ -111,6 +111,26 @@ def validate(files, schema, quiet):
     sys.exit(1 if failed else 0)
 
 
+@main.command(epilog="""\b
+Examples:
+  poser2hanim pose figure.obj raised.obj --angles raise-arm.json
+  echo '{"r_shoulder": [0, 0, -90], "lForeArm": {"euler": [0, 40, 0]}}' > a.json
+
+Angles: joint (H-Anim or Poser part name) -> [alpha, beta, gamma] degrees about the joint's own
+axes, R = Rot(z,gamma) Rot(y,beta) Rot(x,alpha); or {"axis_angle": [x, y, z, radians]}.
+""")
+@click.argument("source", metavar="IN.obj")
+@click.argument("target", metavar="OUT.obj")
+@click.option("--angles", "angles", required=True, type=click.Path(dir_okay=False), help="JSON file of joint rotations.")
+@click.option("--up", type=click.Choice(UP_AXES), default="y", show_default=True, help="The OBJ's up axis.")
+@click.option("--map", "part_map", type=click.Path(dir_okay=False), help="TOML or JSON file that extends the part table.")
+def pose(source, target, angles, up, part_map):
+    """Pose IN.obj by joint angles with the rigid skin and write OUT.obj, in the same units and axes."""
+    from .pose import pose_file
+
+    _run(lambda: pose_file(source, target, angles, up, part_map))
+
+
 def _run(action, exit_on_error: bool = True):
     try:
         return action()
@@ -147,5 +167,11 @@ def _describe(result) -> None:
         motion = result.motion
         moving = ", ".join(i.joint for i in motion.interpolators)
         _say(f"animation: {motion.name}, {motion.cycle_interval:g} s, {len(motion.interpolators[0].key)} keys on {moving}")
+        if motion.name == "salute":
+            from .animate import angles_at
+
+            for joint, angles in angles_at(humanoid, motion, 0.5).items():
+                alpha, beta, gamma = angles
+                _say(f"  at the salute {joint}: alpha {alpha:.1f}, beta {beta:.1f}, gamma {gamma:.1f} degrees from rest")
     schema = os.path.basename(str(result.schema)) if result.schema else "no X3D schema found"
     _say(f"checked: H-Anim rules, {schema}")

@@ -197,9 +197,16 @@ def _build_parts(mesh: Mesh, mapping: PartMap, names: list[str], face_code: np.n
             groups=sorted({" ".join(mesh.group_names[g]) for g in np.unique(mesh.face_group[faces]).tolist()}),
             spine=definition.spine,
         )
-    parents = {p.parent for p in parts.values()}
+    # a part ends its limb unless the limb goes on: some part below it has an end site of its own
+    continued = set()
     for part in parts.values():
-        part.end_site = None if part.name in parents else mapping.parts[part.name].end_site
+        if mapping.parts[part.name].end_site:
+            ancestor = part.parent
+            while ancestor is not None:
+                continued.add(ancestor)
+                ancestor = parts[ancestor].parent
+    for part in parts.values():
+        part.end_site = None if part.name in continued else mapping.parts[part.name].end_site
     return parts
 
 

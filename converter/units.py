@@ -40,6 +40,15 @@ def detect_unit(height: float) -> tuple[str, bool]:
     return min(METRES_PER_UNIT, key=miss), False
 
 
+def to_y_up(points: np.ndarray, up: str) -> np.ndarray:
+    """Z-up to Y-up keeps the frame right-handed: (x, y, z) -> (x, z, -y)."""
+    return points[:, [0, 2, 1]] * np.array([1.0, 1.0, -1.0]) if up == "z" else points
+
+
+def from_y_up(points: np.ndarray, up: str) -> np.ndarray:
+    return points[:, [0, 2, 1]] * np.array([1.0, -1.0, 1.0]) if up == "z" else points
+
+
 def to_metres(figure: Figure, units: str = "auto", up: str = "y") -> Figure:
     """The figure with its mesh in metres and Y up."""
     if units not in UNIT_NAMES:
@@ -47,13 +56,8 @@ def to_metres(figure: Figure, units: str = "auto", up: str = "y") -> Figure:
     if up not in UP_AXES:
         raise ValueError(f"unknown up axis {up!r}")
     mesh = figure.mesh
-    vertices = mesh.vertices
-    normals = mesh.normals
-    if up == "z":
-        # Z-up to Y-up keeps the frame right-handed: (x, y, z) -> (x, z, -y)
-        vertices = vertices[:, [0, 2, 1]] * np.array([1.0, 1.0, -1.0])
-        if normals is not None:
-            normals = normals[:, [0, 2, 1]] * np.array([1.0, 1.0, -1.0])
+    vertices = to_y_up(mesh.vertices, up)
+    normals = None if mesh.normals is None else to_y_up(mesh.normals, up)
     height = float(np.ptp(vertices[:, 1])) if len(vertices) else 0.0
     if not height > 0:
         raise ConversionError("the figure has no height: all vertices lie in one horizontal plane", mesh.source)

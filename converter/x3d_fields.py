@@ -40,8 +40,8 @@ _TRAILING_ZEROS: dict[int, np.ndarray] = {}
 _BLOCK = 3 * 4 * 4096  # numbers formatted at a time: small enough to stay in cache
 
 
-def number_bytes(values: np.ndarray, decimals: int, row_length: int = 0, row_end: int = _SPACE) -> bytes:
-    """Numbers separated by spaces; after every ``row_length`` numbers ``row_end`` instead.
+def number_bytes(values: np.ndarray, decimals: int, separators: np.ndarray | None = None) -> bytes:
+    """Numbers as text, each followed by its separator byte (a space by default), the last one's dropped.
 
     Floats get ``decimals`` decimals (fewer where they end in zeros); integers none.
     """
@@ -52,12 +52,21 @@ def number_bytes(values: np.ndarray, decimals: int, row_length: int = 0, row_end
         decimals = 0
     if decimals and decimals not in _TRAILING_ZEROS:
         _TRAILING_ZEROS[decimals] = _trailing_zero_table(decimals)
-    block = _BLOCK - _BLOCK % row_length if row_length else _BLOCK
-    blocks = [_format_block(values[i:i + block], decimals, row_length, row_end) for i in range(0, len(values), block)]
-    return b" ".join(blocks) if not row_length else bytes([row_end]).join(blocks)
+    if separators is None:
+        separators = np.full(len(values), _SPACE, dtype=np.uint8)
+    blocks = [_format_block(values[i:i + _BLOCK], decimals, separators[i:i + _BLOCK])
+              for i in range(0, len(values), _BLOCK)]
+    return b"".join(blocks)[:-1]
 
 
-def _format_block(values: np.ndarray, decimals: int, row_length: int, row_end: int) -> bytes:
+def row_separators(count: int, row_length: int, row_end: int = _NEWLINE) -> np.ndarray:
+    """Spaces between numbers, row_end after every row_length of them."""
+    separators = np.full(count, _SPACE, dtype=np.uint8)
+    separators[row_length - 1::row_length] = row_end
+    return separators
+
+
+def _format_block(values: np.ndarray, decimals: int, separators: np.ndarray) -> bytes:
     count = len(values)
     scaled = np.rint(values * 10.0 ** decimals).astype(np.int64) if decimals else values.astype(np.int64)
     magnitude = np.abs(scaled)
@@ -84,11 +93,9 @@ def _format_block(values: np.ndarray, decimals: int, row_length: int, row_end: i
         _put_digits(digits, fraction, fraction_groups)
         chars[:, point + 1:point + 1 + decimals] = digits[:, 4 * fraction_groups - decimals:]
         np.less(np.arange(decimals), fraction_used[:, None], out=keep[:, point + 1:point + 1 + decimals])
-    chars[:, -1] = _SPACE
-    if row_length:
-        chars[row_length - 1::row_length, -1] = row_end
+    chars[:, -1] = separators
     keep[:, -1] = True
-    return chars[keep][:-1].tobytes()
+    return chars[keep].tobytes()
 
 
 def _put_digits(target: np.ndarray, numbers: np.ndarray, groups: int) -> None:
@@ -133,5 +140,5 @@ def table_bytes(rows: np.ndarray, decimals: int, prefix: bytes) -> bytes:
     rows = np.asarray(rows)
     if not len(rows):
         return b""
-    text = number_bytes(rows, decimals, row_length=rows.shape[1], row_end=_NEWLINE) + b"\n"
+    text = number_bytes(rows, decimals, row_separators(rows.size, rows.shape[1])) + b"\n"
     return prefix + text.replace(b"\n", b"\n" + prefix)[: -len(prefix)]

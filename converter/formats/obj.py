@@ -415,3 +415,49 @@ def _face_groups(face_lines: np.ndarray, statement_lines: np.ndarray, statement_
         return np.full(len(face_lines), -1)
     position = np.searchsorted(statement_lines, face_lines) - 1
     return np.where(position < 0, -1, statement_group[np.maximum(position, 0)])
+
+
+def encode(mesh: Mesh) -> bytes:
+    """The mesh as OBJ text: vertices, texture coordinates and normals, then each group's faces."""
+    from ..x3d_fields import number_bytes, table_bytes
+
+    parts = [b"# written by poser2hanim\n", table_bytes(mesh.vertices, 6, b"v ")]
+    if mesh.texcoords is not None:
+        parts.append(table_bytes(mesh.texcoords, 6, b"vt "))
+    if mesh.normals is not None:
+        parts.append(table_bytes(mesh.normals, 6, b"vn "))
+    numbers, separators = _corner_tokens(mesh)
+    faces = number_bytes(numbers, 0, separators).replace(b"\x01", b"//") + b"\n"
+    ends = np.flatnonzero(np.frombuffer(faces, np.uint8) == _NEWLINE) + 1
+    starts = np.r_[0, ends[:-1]]
+    group_change = np.flatnonzero(np.diff(mesh.face_group)) + 1
+    for first, last in zip(np.r_[0, group_change], np.r_[group_change, mesh.face_count]):
+        names = " ".join(mesh.group_names[mesh.face_group[first]]).encode("utf-8")
+        parts.append(b"g " + names + b"\n")
+        parts.append(b"f " + faces[starts[first]:ends[last - 1]].replace(b"\n", b"\nf ")[:-2])
+    return b"".join(parts)
+
+
+def _corner_tokens(mesh: Mesh) -> tuple[np.ndarray, np.ndarray]:
+    """Every corner's 1-based indices, and the byte after each: '/' within a corner, 0x01 for
+    '//', a space between corners and a newline after a face."""
+    texcoord = mesh.corner_texcoord if mesh.corner_texcoord is not None else np.full(len(mesh.corner_vertex), -1)
+    normal = mesh.corner_normal if mesh.corner_normal is not None else np.full(len(mesh.corner_vertex), -1)
+    has_t, has_n = texcoord >= 0, normal >= 0
+    count = 1 + has_t + has_n
+    at = np.cumsum(count) - count
+    numbers = np.empty(int(count.sum()), dtype=np.int64)
+    separators = np.full(len(numbers), _SPACE, dtype=np.uint8)
+    numbers[at] = mesh.corner_vertex + 1
+    numbers[at[has_t] + 1] = texcoord[has_t] + 1
+    numbers[at[has_n] + 1 + has_t[has_n]] = normal[has_n] + 1
+    separators[at[has_t]] = _SLASH
+    separators[at[has_t & has_n] + 1] = _SLASH
+    separators[at[has_n & ~has_t]] = 1
+    last = at + count - 1
+    separators[last[mesh.face_start[1:] - 1]] = _NEWLINE
+    return numbers, separators
+
+
+def write(mesh: Mesh, path: str | Path) -> None:
+    Path(path).write_bytes(encode(mesh))
