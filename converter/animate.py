@@ -497,7 +497,7 @@ def motion_from_file(humanoid: Humanoid, path: Path) -> Motion:
     Euler angles are degrees about the joint's local x, y, z (R = Rz Ry Rx), relative to the rest pose;
     an axis-angle is an X3D SFRotation in the humanoid's frame.
     """
-    data = _load_json(path)
+    data = load_json_object(path, "animation")
     body = Body.from_humanoid(humanoid)
     tracks = data.get("joints")
     if not isinstance(tracks, dict) or not tracks:
@@ -510,35 +510,39 @@ def motion_from_file(humanoid: Humanoid, path: Path) -> Motion:
         times = np.array([float(k[0]) for k in keys])
         if (np.diff(times) < 0).any() or times.min() < 0 or times.max() > cycle:
             raise ConversionError(f"joint {joint}: key times must rise from 0 to the cycle of {cycle:g} s", str(path))
-        values = np.array([_key_rotation(body, joint, k[1], path) for k in keys])
+        values = axis_angle(np.array([rotation_from_spec(body, joint, k[1], str(path)) for k in keys]))
         interpolators.append(Interpolator(joint, times / cycle, values))
     return Motion(str(data.get("name", "motion")), cycle, bool(data.get("loop", True)), interpolators)
 
 
-def _load_json(path: Path) -> dict:
+def load_json_object(path: str | Path, what: str) -> dict:
+    """A JSON file that holds one object, or a one-line error naming the file."""
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
+        data = json.loads(Path(path).read_text(encoding="utf-8"))
     except OSError as e:
-        raise ConversionError(f"cannot read the animation: {e.strerror}", str(path)) from None
+        raise ConversionError(f"cannot read the {what}: {e.strerror}", str(path)) from None
     except (ValueError, UnicodeDecodeError) as e:
         raise ConversionError(f"not valid JSON: {e}", str(path), getattr(e, "lineno", None)) from None
     if not isinstance(data, dict):
-        raise ConversionError("an animation file holds one JSON object", str(path))
+        raise ConversionError(f"the {what} file holds one JSON object", str(path))
     return data
 
 
-def _key_rotation(body: Body, joint: str, value, path: Path) -> np.ndarray:
+def rotation_from_spec(body: Body, joint: str, value, source: str = "") -> np.ndarray:
+    """A joint's X3D rotation from [a, b, g] or {"euler": [a, b, g]} degrees about the joint's own
+    axes (R = Rot(z, g) Rot(y, b) Rot(x, a)), or {"axis_angle": [x, y, z, radians]} in the
+    humanoid's frame."""
     if isinstance(value, dict) and "axis_angle" in value and len(value["axis_angle"]) == 4:
-        return axis_angle(rotation_of(np.asarray(value["axis_angle"], float)))
+        return rotation_of(np.asarray(value["axis_angle"], float))
     euler = value.get("euler") if isinstance(value, dict) else value
     try:
-        angles = np.zeros((body.size, 3))
-        angles[body.index[joint]] = np.radians(np.asarray(euler, float).reshape(3))
+        angles = np.radians(np.asarray(euler, float).reshape(3))
     except (TypeError, ValueError):
         raise ConversionError(
-            f"joint {joint}: a key is [a, b, g] or {{\"euler\": [a, b, g]}} degrees, or {{\"axis_angle\": [x, y, z, angle]}}",
-            str(path)) from None
-    return axis_angle(body.joint_rotations(angles)[body.index[joint]])
+            f"joint {joint}: a rotation is [a, b, g] or {{\"euler\": [a, b, g]}} degrees, or {{\"axis_angle\": [x, y, z, angle]}}",
+            source) from None
+    frame = body.frame[body.index[joint]]
+    return frame @ euler_zyx(angles) @ frame.T
 
 
 # Playing a motion back as an X3D browser would

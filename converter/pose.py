@@ -10,31 +10,19 @@ furthest down the hierarchy, so every child segment moves exactly rigidly.
 from __future__ import annotations
 
 import dataclasses
-import json
 from pathlib import Path
 
 import numpy as np
 
+from .animate import load_json_object, rotation_from_spec
 from .build_humanoid import build_humanoid
 from .errors import ConversionError
 from .extract_joints import extract_joints
 from .formats import obj
-from .kinematics import Body, euler_zyx, rotation_of
+from .kinematics import Body
 from .map_parts import map_parts, part_map
 from .model import Figure, Mesh, Skeleton
 from .units import from_y_up, to_metres
-
-
-def read_angles(path: str | Path) -> dict:
-    try:
-        data = json.loads(Path(path).read_text(encoding="utf-8"))
-    except OSError as e:
-        raise ConversionError(f"cannot read the angles: {e.strerror}", str(path)) from None
-    except (ValueError, UnicodeDecodeError) as e:
-        raise ConversionError(f"not valid JSON: {e}", str(path), getattr(e, "lineno", None)) from None
-    if not isinstance(data, dict):
-        raise ConversionError("the angles file holds one JSON object: joint -> rotation", str(path))
-    return data
 
 
 def joint_rotations(figure: Figure, body: Body, angles: dict, source: str = "") -> np.ndarray:
@@ -44,21 +32,8 @@ def joint_rotations(figure: Figure, body: Body, angles: dict, source: str = "") 
         joint = figure.parts[key].joint if key in figure.parts else key
         if joint not in body.index:
             raise ConversionError(f"{key!r} is no joint or part of this figure", source)
-        rotations[body.index[joint]] = _rotation(body, joint, value, key, source)
+        rotations[body.index[joint]] = rotation_from_spec(body, joint, value, source)
     return rotations
-
-
-def _rotation(body: Body, joint: str, value, key: str, source: str) -> np.ndarray:
-    if isinstance(value, dict) and "axis_angle" in value:
-        return rotation_of(np.asarray(value["axis_angle"], dtype=float))
-    euler = value.get("euler") if isinstance(value, dict) else value
-    try:
-        angles = np.radians(np.asarray(euler, dtype=float).reshape(3))
-    except (TypeError, ValueError):
-        raise ConversionError(f"{key}: give [alpha, beta, gamma] degrees, or {{\"axis_angle\": [x, y, z, angle]}}",
-                              source) from None
-    frame = body.frame[body.index[joint]]
-    return frame @ euler_zyx(angles) @ frame.T
 
 
 def pose_mesh(figure: Figure, skeleton: Skeleton, rotations: np.ndarray) -> Mesh:
@@ -101,7 +76,7 @@ def pose_file(source: str | Path, target: str | Path, angles_path: str | Path, u
     from .pipeline import check_writable, write_atomically
 
     check_writable(target)
-    angles = read_angles(angles_path)
+    angles = load_json_object(angles_path, "angles")
     figure = to_metres(map_parts(obj.read(source), "1.0", part_map("1.0", mapping)), "m", up)
     skeleton = extract_joints(figure)
     body = Body.from_humanoid(build_humanoid(figure, skeleton))
