@@ -1,0 +1,109 @@
+// Load X3D files in X_ITE inside Debian's Chromium and report, one JSON line per file, what the
+// browser made of each: console messages, the scene graph's humanoids and routes, the rotations
+// that ROUTEs drive at two moments, and a screenshot with the share of it the figure covers.
+//
+//   node xite.mjs --out DIR file.x3d ...
+//
+// Judging is left to the caller (tests/test_browser.py). Nothing leaves 127.0.0.1: every other
+// request is aborted, and the browser is the system's, never a downloaded one.
+import fs from "node:fs";
+import http from "node:http";
+import os from "node:os";
+import path from "node:path";
+import { fileURLToPath } from "node:url";
+import { chromium } from "playwright-core";
+
+const here = path.dirname(fileURLToPath(import.meta.url));
+const args = process.argv.slice(2);
+let out = "screens";
+const files = [];
+for (let i = 0; i < args.length; i++) {
+  if (args[i] === "--out") out = args[++i];
+  else files.push(path.resolve(args[i]));
+}
+if (!files.length) {
+  console.error("usage: node xite.mjs --out DIR file.x3d ...");
+  process.exit(2);
+}
+fs.mkdirSync(out, { recursive: true });
+
+const contentTypes = { ".html": "text/html", ".js": "text/javascript", ".mjs": "text/javascript",
+  ".css": "text/css", ".x3d": "model/x3d+xml", ".x3dv": "model/x3d-vrml", ".wrl": "model/vrml",
+  ".x3dj": "model/x3d+json", ".json": "application/json", ".png": "image/png", ".wasm": "application/wasm" };
+
+function resolve(urlPath) {
+  if (urlPath === "/page.html") return path.join(here, "page.html");
+  if (urlPath.startsWith("/x_ite/")) return path.join(here, "node_modules", "x_ite", "dist", urlPath.slice(7));
+  const match = urlPath.match(/^\/file\/(\d+)\/([^/]+)$/);
+  if (match && files[Number(match[1])]) return path.join(path.dirname(files[Number(match[1])]), match[2]);
+  return null;
+}
+
+const server = http.createServer((request, response) => {
+  const file = resolve(decodeURIComponent(new URL(request.url, "http://localhost").pathname));
+  if (!file || !fs.existsSync(file) || !fs.statSync(file).isFile()) {
+    response.writeHead(404);
+    response.end();
+    return;
+  }
+  response.writeHead(200, { "Content-Type": contentTypes[path.extname(file)] || "application/octet-stream" });
+  fs.createReadStream(file).pipe(response);
+});
+await new Promise(done => server.listen(0, "127.0.0.1", done));
+const origin = `http://127.0.0.1:${server.address().port}`;
+
+const profile = fs.mkdtempSync(path.join(os.tmpdir(), "poser2hanim-chromium-"));
+const context = await chromium.launchPersistentContext(profile, {
+  executablePath: process.env.CHROMIUM || "/usr/bin/chromium",
+  headless: true,
+  viewport: { width: 640, height: 480 },
+  // no sandbox as root; no background traffic on a closed network; WebGL on the CPU
+  args: ["--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--disable-quic", "--no-first-run",
+         "--disable-background-networking", "--disable-component-update", "--disable-sync",
+         "--use-angle=swiftshader", "--enable-unsafe-swiftshader"],
+});
+await context.route(url => !url.href.startsWith(origin + "/"), route => route.abort());
+
+const sleep = ms => new Promise(done => setTimeout(done, ms));
+
+for (const [index, file] of files.entries()) {
+  const page = await context.newPage();
+  const messages = [];
+  page.on("console", m => messages.push({ type: m.type(), text: m.text() }));
+  page.on("pageerror", e => messages.push({ type: "pageerror", text: String(e) }));
+  page.on("requestfailed", r => messages.push({ type: "error", text: `request failed: ${r.url()}` }));
+  page.on("response", r => { if (r.status() >= 400) messages.push({ type: "error", text: `HTTP ${r.status()} ${r.url()}` }); });
+  const name = path.basename(file).replace(/\.[^.]+$/, "");
+  const report = { file, name, loaded: false };
+  try {
+    await page.goto(`${origin}/page.html`, { waitUntil: "load" });
+    await page.waitForFunction(() => window.X3D && X3D.getBrowser("#view"));
+    report.scene = await page.evaluate(url => window.loadScene(url), `${origin}/file/${index}/${encodeURIComponent(path.basename(file))}`);
+    report.loaded = true;
+    // eight looks at the routed rotations, spread over one cycle of the slowest TimeSensor, so a
+    // slow page start cannot make every look fall into a pause of the motion
+    const cycle = Math.min(await page.evaluate(() => window.longestCycle()), 6);
+    report.rotations = [];
+    for (let look = 0; look < 8; look++) {
+      await sleep(cycle ? 1000 * cycle / 8 : 150);
+      report.rotations.push(await page.evaluate(() => window.routedRotations()));
+    }
+    // the picture at mid-cycle: the salute's hold
+    if (cycle) await page.waitForFunction(() => Math.abs(window.clockFraction() - 0.5) < 0.03, null,
+                                          { timeout: 2000 * cycle, polling: 20 }).catch(() => {});
+    const shot = await page.locator("x3d-canvas").screenshot();
+    const screenshot = path.join(out, `${name}.x_ite.png`);
+    fs.writeFileSync(screenshot, shot);
+    report.screenshot = screenshot;
+    report.coverage = await page.evaluate(png => window.coverage(png), shot.toString("base64"));
+  } catch (error) {
+    report.error = String(error.message || error).split("\n")[0];
+  }
+  report.console = messages;
+  process.stdout.write(JSON.stringify(report) + "\n");
+  await page.close();
+}
+
+await context.close();
+server.close();
+fs.rmSync(profile, { recursive: true, force: true });
