@@ -66,8 +66,23 @@ await context.route(url => !url.href.startsWith(origin + "/"), route => route.ab
 
 const sleep = ms => new Promise(done => setTimeout(done, ms));
 
+// A file that has not been looked at within this time is reported as timed out, and the next goes on.
+const PER_FILE_MS = 90000;
+
 for (const [index, file] of files.entries()) {
+  // one retry when a look times out: on a loaded machine a page can miss its deadline once
+  let report = await lookAt(index, file);
+  if (/timed out/.test(report.error || "")) report = await lookAt(index, file);
+  process.stdout.write(JSON.stringify(report) + "\n");
+}
+
+await context.close();
+server.close();
+fs.rmSync(profile, { recursive: true, force: true });
+
+async function lookAt(index, file) {
   const page = await context.newPage();
+  page.setDefaultTimeout(PER_FILE_MS);
   const messages = [];
   page.on("console", m => messages.push({ type: m.type(), text: m.text() }));
   page.on("pageerror", e => messages.push({ type: "pageerror", text: String(e) }));
@@ -75,35 +90,38 @@ for (const [index, file] of files.entries()) {
   page.on("response", r => { if (r.status() >= 400) messages.push({ type: "error", text: `HTTP ${r.status()} ${r.url()}` }); });
   const name = path.basename(file).replace(/\.[^.]+$/, "");
   const report = { file, name, loaded: false };
+  let timer;
+  const timeout = new Promise((_, fail) => { timer = setTimeout(() => fail(new Error(`timed out after ${PER_FILE_MS} ms`)), PER_FILE_MS); });
   try {
-    await page.goto(`${origin}/page.html`, { waitUntil: "load" });
-    await page.waitForFunction(() => window.X3D && X3D.getBrowser("#view"));
-    report.scene = await page.evaluate(url => window.loadScene(url), `${origin}/file/${index}/${encodeURIComponent(path.basename(file))}`);
-    report.loaded = true;
-    // eight looks at the routed rotations, spread over one cycle of the slowest TimeSensor, so a
-    // slow page start cannot make every look fall into a pause of the motion
-    const cycle = Math.min(await page.evaluate(() => window.longestCycle()), 6);
-    report.rotations = [];
-    for (let look = 0; look < 8; look++) {
-      await sleep(cycle ? 1000 * cycle / 8 : 150);
-      report.rotations.push(await page.evaluate(() => window.routedRotations()));
-    }
-    // the picture at mid-cycle: the salute's hold
-    if (cycle) await page.waitForFunction(() => Math.abs(window.clockFraction() - 0.5) < 0.03, null,
-                                          { timeout: 2000 * cycle, polling: 20 }).catch(() => {});
-    const shot = await page.locator("x3d-canvas").screenshot();
-    const screenshot = path.join(out, `${name}.x_ite.png`);
-    fs.writeFileSync(screenshot, shot);
-    report.screenshot = screenshot;
-    report.coverage = await page.evaluate(png => window.coverage(png), shot.toString("base64"));
+    await Promise.race([look(page, report, index, file, name), timeout]);
   } catch (error) {
     report.error = String(error.message || error).split("\n")[0];
   }
+  clearTimeout(timer);
   report.console = messages;
-  process.stdout.write(JSON.stringify(report) + "\n");
-  await page.close();
+  await page.close().catch(() => {});
+  return report;
 }
 
-await context.close();
-server.close();
-fs.rmSync(profile, { recursive: true, force: true });
+async function look(page, report, index, file, name) {
+  await page.goto(`${origin}/page.html`, { waitUntil: "load" });
+  await page.waitForFunction(() => window.X3D && X3D.getBrowser("#view"));
+  report.scene = await page.evaluate(url => window.loadScene(url), `${origin}/file/${index}/${encodeURIComponent(path.basename(file))}`);
+  report.loaded = true;
+  // eight looks at the routed rotations, spread over one cycle of the slowest TimeSensor, so a
+  // slow page start cannot make every look fall into a pause of the motion
+  const cycle = Math.min(await page.evaluate(() => window.longestCycle()), 6);
+  report.rotations = [];
+  for (let look = 0; look < 8; look++) {
+    await sleep(cycle ? 1000 * cycle / 8 : 150);
+    report.rotations.push(await page.evaluate(() => window.routedRotations()));
+  }
+  // the picture at mid-cycle: the salute's hold
+  if (cycle) await page.waitForFunction(() => Math.abs(window.clockFraction() - 0.5) < 0.03, null,
+                                        { timeout: 2000 * cycle, polling: 20 }).catch(() => {});
+  const shot = await page.locator("x3d-canvas").screenshot();
+  const screenshot = path.join(out, `${name}.x_ite.png`);
+  fs.writeFileSync(screenshot, shot);
+  report.screenshot = screenshot;
+  report.coverage = await page.evaluate(png => window.coverage(png), shot.toString("base64"));
+}
