@@ -79,7 +79,7 @@ def convert(source, target, units, up, part_map, schema, name, animation, verbos
         for warning in result.warnings:
             _say(f"warning: {warning}")
     if verbose:
-        _describe(result)
+        _describe(result, verbose)
 
 
 @main.command(epilog="""\b
@@ -157,7 +157,7 @@ def _say(message: str) -> None:
     click.echo(f"{PROG}: {message}", err=True)
 
 
-def _describe(result) -> None:
+def _describe(result, verbose: int) -> None:
     figure, humanoid = result.figure, result.humanoid
     units = figure.units
     how = "detected" if units.detected else "given"
@@ -173,5 +173,10 @@ def _describe(result) -> None:
             for joint, angles in angles_at(humanoid, motion, 0.5).items():
                 alpha, beta, gamma = angles
                 _say(f"  at the salute {joint}: alpha {alpha:.1f}, beta {beta:.1f}, gamma {gamma:.1f} degrees from rest")
+    height = figure.height
+    for joint in result.skeleton.joints.values():
+        if verbose > 1 or joint.confidence < 0.5:
+            _say(f"  joint {joint.name} ({joint.part}): confidence {joint.confidence:.2f}, |S| {joint.boundary_size}, "
+                 f"r {joint.radius / height:.1%} of the height, {joint.shape}")
     schema = os.path.basename(str(result.schema)) if result.schema else "no X3D schema found"
     _say(f"checked: H-Anim rules, {schema}")

@@ -9,6 +9,7 @@ KD-tree per part.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -17,6 +18,8 @@ from scipy.spatial import cKDTree
 from .model import Figure, Joint, Site, Skeleton
 
 R0_FRACTION = 0.01  # r0 as a fraction of the figure's height
+MIN_POINTS = 6  # fewer boundary points than this cannot show a seam's shape
+GOOD_POINTS = 12  # a boundary set this large is fully trusted
 FAR_APART_FRACTION = 0.08  # beyond this r the parts hardly touch: say so
 
 
@@ -90,7 +93,25 @@ def _near(cloud: _PartCloud, other: _PartCloud, r: float) -> np.ndarray:
 
 def _boundary_joint(clouds: _Clouds, child: str, parent: str, name: str, r0: float) -> Joint:
     points, r = boundary_set(clouds[child], clouds[parent], r0)
-    return Joint(part=child, name=name, centre=points.mean(axis=0), radius=r, boundary_size=len(points), method="boundary")
+    shape, confidence = judge_boundary(points, r, r0)
+    return Joint(part=child, name=name, centre=points.mean(axis=0), radius=r, boundary_size=len(points),
+                 method="boundary", shape=shape, confidence=confidence)
+
+
+def judge_boundary(points: np.ndarray, r: float, r0: float) -> tuple[str, float]:
+    """How far to trust a boundary set: a seam is a thin ring of many points found at r0.
+
+    A 'ring' is flat (its thinnest spread under a third of its widest), a 'patch' is not, and
+    'few' has too few points to tell.  Confidence falls with few points, with every doubling of
+    r, and for a patch.
+    """
+    if len(points) < MIN_POINTS:
+        shape = "few"
+    else:
+        spread = np.linalg.svd(points - points.mean(axis=0), compute_uv=False)
+        shape = "ring" if spread[2] < spread[0] / 3 else "patch"
+    confidence = min(1.0, len(points) / GOOD_POINTS) * (r0 / r) * {"ring": 1.0, "patch": 0.7, "few": 0.5}[shape]
+    return shape, round(float(confidence), 3)
 
 
 def _root_joint(figure: Figure, joints: dict[str, Joint], clouds: _Clouds, warnings: list[str]) -> Joint:
@@ -99,12 +120,12 @@ def _root_joint(figure: Figure, joints: dict[str, Joint], clouds: _Clouds, warni
     spine = [p.name for p in figure.parts.values() if p.parent == root.name and p.spine]
     if spine:
         found = joints[spine[0]]
-        return Joint(part=root.name, name=root.joint, centre=found.centre.copy(), radius=found.radius,
-                     boundary_size=found.boundary_size, method=f"boundary with {spine[0]}")
+        return dataclasses.replace(found, part=root.name, name=root.joint, centre=found.centre.copy(),
+                                   method=f"boundary with {spine[0]}")
     warnings.append(f"{root.name} has no spine part above it; the root is the centre of {root.name}'s vertices")
     points = clouds[root.name].points
     return Joint(part=root.name, name=root.joint, centre=points.mean(axis=0), radius=0.0,
-                 boundary_size=len(points), method="centroid")
+                 boundary_size=len(points), method="centroid", shape="patch", confidence=0.3)
 
 
 def _farthest_point(points: np.ndarray, origin: np.ndarray) -> np.ndarray:

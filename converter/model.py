@@ -91,7 +91,8 @@ class Figure:
 
 @dataclass
 class Joint:
-    """A joint centre found by extract_joints, with the evidence it rests on."""
+    """A joint centre found by extract_joints, with the evidence it rests on: the radius r and
+    the size |S| of the boundary set, its shape ('ring', 'patch' or 'few') and a confidence, 0-1."""
 
     part: str
     name: str
@@ -99,6 +100,7 @@ class Joint:
     radius: float
     boundary_size: int
     method: str
+    shape: str = "ring"
     confidence: float = 1.0
 
 
