@@ -43,8 +43,8 @@ def extract_joints(figure: Figure, r0_fraction: float = R0_FRACTION) -> Skeleton
         joints[part.name] = _boundary_joint(clouds, part.name, part.parent, part.joint, r0_fraction * height)
         if joints[part.name].radius > FAR_APART_FRACTION * height:
             warnings.append(
-                f"{part.name} and {part.parent} do not touch: no vertices within "
-                f"{FAR_APART_FRACTION:.0%} of the height; the joint is the centre of their nearest vertices"
+                f"{part.name} and {part.parent} do not touch: no vertices within {FAR_APART_FRACTION:.0%} of the "
+                f"height; the joint is the mean of the boundary set found with r = {joints[part.name].radius / height:.0%}"
             )
     root = _root_joint(figure, joints, clouds, warnings)
     joints = {root.part: root, **joints}

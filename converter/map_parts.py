@@ -95,12 +95,12 @@ def map_parts(mesh: Mesh, version: str = "1.0", mapping: PartMap | None = None) 
     mapping = mapping or part_map(version)
     warnings: list[str] = []
     if mesh.face_count == 0:
-        raise ConversionError("no faces: the file holds no polygon mesh", mesh.source)
+        raise ConversionError("no faces: the file holds no polygon mesh", mesh.source, mesh.line_count)
     names = _hierarchy_order(mapping)
     group_code = _name_groups(mesh, mapping, names, warnings)
     face_code = group_code[mesh.face_group]
     if (face_code < 0).all():
-        shown = ", ".join(" ".join(g) for g in mesh.group_names[:5])
+        shown = ", ".join(shorten(" ".join(g)) for g in mesh.group_names[:5])
         raise ConversionError(f"no known body part among the groups ({shown})", mesh.source, mesh.group_lines[0])
     face_code = _merge_unknown_groups(mesh, face_code, group_code, names, warnings)
     parts = _build_parts(mesh, mapping, names, face_code)
@@ -160,7 +160,7 @@ def _merge_unknown_groups(mesh, face_code, group_code, names, warnings) -> np.nd
         _, nearest = tree.query(mesh.vertices[_face_vertices(mesh, faces)])
         target = int(np.bincount(owner_code[nearest]).argmax())
         face_code[faces] = target
-        name = " ".join(mesh.group_names[group])
+        name = shorten(" ".join(mesh.group_names[group]))
         warnings.append(
             f"unknown group '{name}' (line {mesh.group_lines[group]}): its {len(faces)} faces join {names[target]}"
         )
@@ -196,6 +196,7 @@ def _build_parts(mesh: Mesh, mapping: PartMap, names: list[str], face_code: np.n
             vertices=_face_vertices(mesh, faces),
             groups=sorted({" ".join(mesh.group_names[g]) for g in np.unique(mesh.face_group[faces]).tolist()}),
             spine=definition.spine,
+            line=min(mesh.group_lines[g] for g in np.unique(mesh.face_group[faces]).tolist()),
         )
     # a part ends its limb unless the limb goes on: some part below it has an end site of its own
     continued = set()
@@ -217,8 +218,15 @@ def _present_ancestor(mapping: PartMap, parent: str | None, present: set[str]) -
 
 
 def _check_root(parts: dict[str, Part], mesh: Mesh) -> None:
-    roots = [p.name for p in parts.values() if p.parent is None]
+    roots = [p for p in parts.values() if p.parent is None]
     if len(roots) > 1:
         raise ConversionError(
-            f"the parts {', '.join(roots)} have no common ancestor; the figure needs a hip", mesh.source
+            f"the parts {', '.join(p.name for p in roots)} have no common ancestor; the figure needs a hip",
+            mesh.source, roots[1].line,
         )
+
+
+def shorten(text: str, width: int = 60) -> str:
+    """A name fit for a one-line message: printable, and cut when long."""
+    text = text.encode("unicode_escape").decode("ascii") if not text.isprintable() else text
+    return text if len(text) <= width else text[: width - 1] + "…"

@@ -32,6 +32,7 @@ class Mesh:
     normals: np.ndarray | None = None
     corner_texcoord: np.ndarray | None = None
     corner_normal: np.ndarray | None = None
+    line_count: int = 0
 
     @property
     def face_count(self) -> int:
@@ -60,6 +61,7 @@ class Part:
     groups: list[str]
     end_site: str | None = None
     spine: bool = False
+    line: int | None = None
 
 
 @dataclass

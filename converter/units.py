@@ -60,7 +60,8 @@ def to_metres(figure: Figure, units: str = "auto", up: str = "y") -> Figure:
     normals = None if mesh.normals is None else to_y_up(mesh.normals, up)
     height = float(np.ptp(vertices[:, 1])) if len(vertices) else 0.0
     if not height > 0:
-        raise ConversionError("the figure has no height: all vertices lie in one horizontal plane", mesh.source)
+        raise ConversionError("the figure has no height: all vertices lie in one horizontal plane",
+                              mesh.source, mesh.line_count)
     warnings = list(figure.warnings)
     detected = units == "auto"
     name = units
@@ -69,7 +70,7 @@ def to_metres(figure: Figure, units: str = "auto", up: str = "y") -> Figure:
         if not fits:
             metres = height * METRES_PER_UNIT[name]
             warnings.append(
-                f"height {height:g} fits no unit for a 1.2-2.2 m person; taking {name} ({metres:.2f} m). "
+                f"height {height:g} fits no unit for a 1.2-2.2 m person; taking {name} ({metres:.3g} m). "
                 "Use --units to say which."
             )
     scale = METRES_PER_UNIT[name]

@@ -67,6 +67,8 @@ def row_separators(count: int, row_length: int, row_end: int = _NEWLINE) -> np.n
 
 
 def _format_block(values: np.ndarray, decimals: int, separators: np.ndarray) -> bytes:
+    if len(values) and np.abs(values).max() * 10.0 ** decimals >= 2.0 ** 62:
+        return _format_huge(values, separators)
     count = len(values)
     scaled = np.rint(values * 10.0 ** decimals).astype(np.int64) if decimals else values.astype(np.int64)
     magnitude = np.abs(scaled)
@@ -96,6 +98,11 @@ def _format_block(values: np.ndarray, decimals: int, separators: np.ndarray) -> 
     chars[:, -1] = separators
     keep[:, -1] = True
     return chars[keep].tobytes()
+
+
+def _format_huge(values: np.ndarray, separators: np.ndarray) -> bytes:
+    """Numbers beyond fixed point's reach, in exponent notation, one at a time (they are rare)."""
+    return b"".join(f"{float(v):.9g}".encode() + bytes([s]) for v, s in zip(values.tolist(), separators.tolist()))
 
 
 def _put_digits(target: np.ndarray, numbers: np.ndarray, groups: int) -> None:

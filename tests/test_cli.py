@@ -49,7 +49,7 @@ def test_schema_option_and_environment(tmp_path, figure, schema_dir):
 
 
 @pytest.mark.parametrize("content, line, words", [
-    (b"", None, "no faces"),
+    (b"", 1, "no faces"),
     (b"\x89PNG\r\n\x1a\n\x00\x00\x00\rIHDR", 3, "binary"),
     (b"this is not a mesh\n", 1, "not an OBJ statement"),
     (b"v 0 0 0\nv 1 0 0\nv 0 1 0\ng hip\nf 1 2 9\n", 5, "out of range"),

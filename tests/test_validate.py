@@ -134,3 +134,39 @@ def test_not_well_formed(tmp_path):
     with pytest.raises(ConversionError) as caught:
         parse_document(path)
     assert caught.value.line == 1 and "well-formed" in caught.value.message
+
+
+def test_validation_never_touches_the_network(tmp_path):
+    """An external DTD and external entities that point at a live local server: no request comes."""
+    import http.server
+    import subprocess
+    import sys
+    import threading
+
+    requests = []
+
+    class Recorder(http.server.BaseHTTPRequestHandler):
+        def do_GET(self):  # noqa: N802 - the standard library's name
+            requests.append(self.path)
+            self.send_response(200)
+            self.end_headers()
+            self.wfile.write(b"<!ENTITY leaked 'LEAKED'>")
+
+        def log_message(self, *args):
+            pass
+
+    server = http.server.HTTPServer(("127.0.0.1", 0), Recorder)
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    url = f"http://127.0.0.1:{server.server_address[1]}"
+    probe = tmp_path / "probe.x3d"
+    probe.write_text(
+        f'<?xml version="1.0"?>\n<!DOCTYPE X3D SYSTEM "{url}/x3d.dtd" [<!ENTITY remote SYSTEM "{url}/e.xml">]>\n'
+        '<X3D version="3.3" profile="Immersive"><Scene><Script>&remote;</Script></Scene></X3D>\n')
+    try:
+        done = subprocess.run([sys.executable, "-m", "converter", "validate", str(probe)], capture_output=True, text=True)
+        report = validate_file(probe)
+    finally:
+        server.shutdown()
+    assert requests == []
+    assert "LEAKED" not in done.stdout + done.stderr
+    assert done.returncode == 1 and not report.ok  # no humanoid in it, and the check says so

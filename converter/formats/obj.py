@@ -60,6 +60,7 @@ def read(path: str | Path) -> Mesh:
 def parse(data: bytes, source: str = "<obj>") -> Mesh:
     """Parse the bytes of an OBJ file."""
     _reject_non_text(data, source)
+    data = _plain_text(data)
     lines = _Lines(data, source)
     vertices = _number_rows(lines, V, (3, 4, 6, 7), "vertex", 3)  # x y z [w] or x y z r g b
     _check_finite(lines, vertices)
@@ -70,8 +71,18 @@ def parse(data: bytes, source: str = "<obj>") -> Mesh:
         vertices=vertices,
         texcoords=texcoords if len(texcoords) else None,
         normals=normals if len(normals) else None,
+        line_count=max(1, len(lines.physical_newlines) + (not data.endswith(b"\n"))),
         **_faces(lines, _groups(lines)),
     )
+
+
+def _plain_text(data: bytes) -> bytes:
+    """Without a UTF-8 byte order mark, and with classic Mac line ends (CR alone) made newlines."""
+    if data.startswith(b"\xef\xbb\xbf"):
+        data = b"   " + data[3:]  # the same length keeps byte offsets
+    if b"\n" not in data and b"\r" in data:
+        data = data.replace(b"\r", b"\n")
+    return data
 
 
 def _reject_non_text(data: bytes, source: str) -> None:
@@ -151,7 +162,7 @@ class _Lines:
             return _KEYWORDS[keyword]
         if keyword in _IGNORED:
             return SKIP
-        shown = keyword[:40].decode("utf-8", "replace")
+        shown = keyword[:40].decode("utf-8", "replace").encode("unicode_escape").decode("ascii")
         raise self.fail(index, f"not an OBJ statement: '{shown}'")
 
 
