@@ -21,7 +21,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from .errors import ConversionError
-from .kinematics import Body, Target, axis_angle, euler_zyx, rotation_of, solve_ik
+from .kinematics import Body, Target, axis_angle, euler_zyx, rotation_of, rotations_of, solve_ik
 from .model import Humanoid, Interpolator, Motion
 
 SALUTE_SECONDS = 4.0
@@ -74,9 +74,9 @@ def salute(humanoid: Humanoid) -> Motion:
     if not can_salute(humanoid):
         raise ConversionError(f"the salute needs the joints {', '.join(SALUTE_JOINTS)}; use --animation none")
     body = Body.from_humanoid(humanoid)
-    plan = plan_salute(humanoid, body)
-    chain = arm_chain(body)
     obstacles = Obstacles(humanoid, body)
+    plan = plan_salute(humanoid, body, obstacles)
+    chain = arm_chain(body)
     final_angles = salute_pose(body, plan)
     waypoints = {
         "rest": np.tile(np.eye(3), (len(chain), 1, 1)),
@@ -145,7 +145,8 @@ def _slerp_all(a: np.ndarray, b: np.ndarray, s: float) -> np.ndarray:
 def _deepest_pass(humanoid, body, plan, obstacles, path) -> float:
     """How deep the hand reaches into head or torso on the way up, away from the touch."""
     height = humanoid.bounds[1, 1] - humanoid.bounds[0, 1]
-    hand = [(i, _sample(p, 150)) for i, p in _segment_points(humanoid, body, _descendants(body, "r_wrist"))]
+    segments = _segment_points(humanoid, body, _descendants(body, "r_wrist"))
+    hand = [(i, _sample(p, HAND_SAMPLE // len(segments))) for i, p in segments]
     chain = arm_chain(body)
     tip = body.index[plan.tip_joint]
     deepest = 0.0
@@ -224,20 +225,19 @@ def _collar_lift(body: Body) -> tuple[np.ndarray, np.ndarray]:
     return rotation_of(np.r_[-FORWARD, COLLAR_LIFT]), body.centre[body.index["r_sternoclavicular"]]
 
 
-def _upper_arm(shoulder: np.ndarray, elbow: np.ndarray, elbow_goal: np.ndarray, forearm: np.ndarray) -> np.ndarray:
-    return _turn(forearm @ _unit(elbow - shoulder), _unit(elbow_goal - shoulder)) @ forearm
+def _upper_arms(shoulder: np.ndarray, elbow: np.ndarray, elbow_goals: np.ndarray, forearms: np.ndarray) -> np.ndarray:
+    return _turns(forearms @ _unit(elbow - shoulder), _units(elbow_goals - shoulder)) @ forearms
 
 
-def _turn(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """The least rotation that carries unit vector a onto unit vector b."""
-    axis = np.cross(a, b)
-    sine, cosine = np.linalg.norm(axis), float(a @ b)
-    if sine < 1e-12:
-        if cosine > 0:
-            return np.eye(3)
-        other = np.eye(3)[np.argmin(np.abs(a))]
-        return rotation_of(np.r_[_unit(np.cross(a, other)), np.pi])
-    return rotation_of(np.r_[axis / sine, np.arctan2(sine, cosine)])
+def _turns(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The least rotations that carry the unit rows of a onto those of b."""
+    axes = np.cross(a, b)
+    sine, cosine = np.linalg.norm(axes, axis=1), np.einsum("ij,ij->i", a, b)
+    opposite = (sine < 1e-12) & (cosine < 0)
+    if opposite.any():  # any axis square to a will do
+        other = np.eye(3)[np.argmin(np.abs(a[opposite]), axis=1)]
+        axes[opposite] = np.cross(a[opposite], other)
+    return rotations_of(axes, np.arctan2(sine, cosine))
 
 
 # How far off the head's surface the tip touches, as fractions of the height: the nearest that keeps
@@ -245,6 +245,8 @@ def _turn(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 BROW_OFFSETS = (0.004, 0.01, 0.018)
 TOUCH = 0.03  # the hand is at the touch when its tip is this fraction of the height from the brow
 NEAR_SURFACE = 0.02  # a point is judged inside or out only this fraction of the height from a surface
+ARM_SAMPLE, HAND_SAMPLE = 300, 600  # surface points of an arm segment, and of the whole hand, that are tested
+SOLID_TRIANGLES = 10_000  # obstacles finer than this are clustered down first
 EXACT_CANDIDATES = 8  # salute candidates given the exact inside test
 EXACT_TESTS = 32  # suspects given the exact inside test; beyond them the quick test's answer stands
 LATERAL = 0.25  # the elbow is out to the side when its direction from the shoulder has this much of RIGHT
@@ -254,7 +256,7 @@ WRIST_FLEXION = (0, -12, 12, -25, 25, -40, 40)
 WRIST_DEVIATION = (0, -15, 15)
 
 
-def plan_salute(humanoid: Humanoid, body: Body) -> SalutePlan:
+def plan_salute(humanoid: Humanoid, body: Body, obstacles: "Obstacles | None" = None) -> SalutePlan:
     """Aim the salute: the elbow as far out to the side, and the wrist as straight, as lets the
     tip reach the brow with the arm clear of the head and the body.
 
@@ -266,7 +268,7 @@ def plan_salute(humanoid: Humanoid, body: Body) -> SalutePlan:
     inside test ranks all places, the exact one settles the best few.
     """
     arm = _ArmPoints(humanoid, body)
-    obstacles = Obstacles(humanoid, body)
+    obstacles = obstacles or Obstacles(humanoid, body)
     height = humanoid.bounds[1, 1] - humanoid.bounds[0, 1]
     best = None
     for offset in BROW_OFFSETS:
@@ -279,9 +281,9 @@ def plan_salute(humanoid: Humanoid, body: Body) -> SalutePlan:
                 break  # a wrist this straight already does
         candidates.sort(key=lambda c: c[0])
         for quick, plan, points in candidates[:EXACT_CANDIDATES]:
-            score = _score(_depth(obstacles, points + away, height, exact=True),
-                           _depth(obstacles, points, height, exact=True), quick[3], plan.elbow_goal)
-            score = score[:3] + quick[3:]
+            ready = _depth(obstacles, points + away, height, exact=True)
+            touch = _depth(obstacles, points, height, exact=True)
+            score = (round(ready, 3), quick[1], _depth_steps(touch)) + quick[3:]
             if best is None or score < best[0]:
                 best = (score, plan)
         if _good(best[0]):
@@ -303,17 +305,22 @@ class _ArmPoints:
         upper = lifted(humanoid.joint("r_shoulder").segment.geometry.points)
         # the upper arm's root sits in the shoulder seam, against the torso: judge only its far part
         reach = np.linalg.norm(upper - self.shoulder, axis=1)
-        self.upper = _sample(upper[reach > 0.4 * np.linalg.norm(self.elbow - self.shoulder)])
-        self.forearm = _sample(lifted(humanoid.joint("r_elbow").segment.geometry.points))
-        self.hand = _sample(lifted(np.concatenate([p for _, p in _segment_points(humanoid, body, _descendants(body, "r_wrist"))])))
+        self.upper = _sample(upper[reach > 0.4 * np.linalg.norm(self.elbow - self.shoulder)], ARM_SAMPLE)
+        self.forearm = _sample(lifted(humanoid.joint("r_elbow").segment.geometry.points), ARM_SAMPLE)
+        hand = np.concatenate([p for _, p in _segment_points(humanoid, body, _descendants(body, "r_wrist"))])
+        self.hand = _sample(lifted(hand), HAND_SAMPLE)
 
-    def posed(self, elbow_goal: np.ndarray, upper_arm: np.ndarray, forearm: np.ndarray, hand: np.ndarray) -> np.ndarray:
-        wrist_goal = elbow_goal + forearm @ (self.wrist - self.elbow)
+    def posed(self, elbow_goals: np.ndarray, upper_arms: np.ndarray, forearms: np.ndarray,
+              hands: np.ndarray) -> np.ndarray:
+        """The sampled points of k arm poses, (k, points, 3)."""
+        wrist_goals = elbow_goals + forearms @ (self.wrist - self.elbow)
+        moved = lambda points, pivot, rotations, goals: (  # noqa: E731
+            np.einsum("mj,kij->kmi", points - pivot, rotations) + goals[:, None])
         return np.concatenate([
-            self.shoulder + (self.upper - self.shoulder) @ upper_arm.T,
-            elbow_goal + (self.forearm - self.elbow) @ forearm.T,
-            wrist_goal + (self.hand - self.wrist) @ hand.T,
-        ])
+            moved(self.upper, self.shoulder, upper_arms, np.broadcast_to(self.shoulder, elbow_goals.shape)),
+            moved(self.forearm, self.elbow, forearms, elbow_goals),
+            moved(self.hand, self.wrist, hands, wrist_goals),
+        ], axis=1)
 
     def plan(self, brow: np.ndarray, elbow_goal: np.ndarray, upper_arm: np.ndarray, forearm: np.ndarray,
              hand: np.ndarray) -> SalutePlan:
@@ -329,14 +336,17 @@ def _salute_candidates(arm: _ArmPoints, bends: list, brow: np.ndarray, obstacles
     found = []
     for straightness, bend in bends:
         bent_tip = arm.wrist + bend @ (arm.tip - arm.wrist)
-        for elbow_goal in _elbow_places(arm.shoulder, arm.elbow, bent_tip, brow):
-            forearm = _forearm_goal(arm.elbow, elbow_goal, bent_tip, brow, bend @ arm.rest[:, 1])
-            hand = forearm @ bend
-            upper_arm = _upper_arm(arm.shoulder, arm.elbow, elbow_goal, forearm)
-            points = arm.posed(elbow_goal, upper_arm, forearm, hand)
-            quick = _score(_depth(obstacles, points + away, height), _depth(obstacles, points, height),
-                           straightness, _unit(elbow_goal - arm.shoulder))
-            found.append((quick, arm.plan(brow, elbow_goal, upper_arm, forearm, hand), points))
+        elbow_goals = _elbow_places(arm.shoulder, arm.elbow, bent_tip, brow)
+        forearms = _forearm_goals(arm.elbow, elbow_goals, bent_tip, brow, bend @ arm.rest[:, 1])
+        hands = forearms @ bend
+        upper_arms = _upper_arms(arm.shoulder, arm.elbow, elbow_goals, forearms)
+        points = arm.posed(elbow_goals, upper_arms, forearms, hands)
+        ready = np.maximum(obstacles.quick_depths(points + away) / height, CLEAR)
+        touch = np.maximum(obstacles.quick_depths(points) / height, CLEAR)
+        directions = _units(elbow_goals - arm.shoulder)
+        for k in range(len(elbow_goals)):
+            quick = _score(ready[k], touch[k], straightness, directions[k])
+            found.append((quick, arm.plan(brow, elbow_goals[k], upper_arms[k], forearms[k], hands[k]), points[k]))
     return found
 
 
@@ -346,7 +356,11 @@ def _score(ready: float, depth: float, straightness: float, elbow_direction: np.
     elbow furthest out, level and a little forward."""
     lateral = float(elbow_direction @ RIGHT) >= LATERAL
     out = float(elbow_direction @ _unit(RIGHT + 0.45 * FORWARD))
-    return (round(ready, 3), not lateral, int(np.ceil(depth / 0.005 - 1e-9)), straightness, -out)
+    return (round(float(ready), 3), not lateral, _depth_steps(depth), straightness, -out)
+
+
+def _depth_steps(depth: float) -> int:
+    return int(np.ceil(depth / 0.005 - 1e-9))
 
 
 def _good(score: tuple) -> bool:
@@ -368,33 +382,33 @@ def _wrist_bends(rest: np.ndarray) -> list[tuple[int, np.ndarray]]:
     return sorted(bends, key=lambda b: b[0])
 
 
-def _forearm_goal(elbow: np.ndarray, elbow_goal: np.ndarray, tip: np.ndarray, brow: np.ndarray,
-                  back_of_hand: np.ndarray) -> np.ndarray:
-    """The forearm's rotation: the elbow-to-tip line onto the elbow-to-brow line, turned about it
-    so the back of the hand faces up and a little back (palm down, a little out)."""
-    rest_line = _unit(tip - elbow)
-    goal_line = _unit(brow - elbow_goal)
-    up = UP - 0.3 * FORWARD
-    rest_frame = _frame(rest_line, back_of_hand)
-    goal_frame = _frame(goal_line, up)
-    return goal_frame @ rest_frame.T
+def _forearm_goals(elbow: np.ndarray, elbow_goals: np.ndarray, tip: np.ndarray, brow: np.ndarray,
+                   back_of_hand: np.ndarray) -> np.ndarray:
+    """The forearm's rotations: the elbow-to-tip line onto the elbow-to-brow lines, turned about
+    them so the back of the hand faces up and a little back (palm down, a little out)."""
+    rest_frame = _frames(_unit(tip - elbow)[None], back_of_hand)[0]
+    goal_frames = _frames(_units(brow - elbow_goals), UP - 0.3 * FORWARD)
+    return goal_frames @ rest_frame.T
 
 
-def _frame(axis: np.ndarray, toward: np.ndarray) -> np.ndarray:
-    """A right-handed frame whose first axis is axis and whose second leans toward toward."""
-    second = toward - toward @ axis * axis
-    if np.linalg.norm(second) < 1e-9:
-        second = np.cross(axis, FORWARD if abs(axis @ FORWARD) < 0.9 else UP)
-    second = _unit(second)
-    return np.stack([axis, second, np.cross(axis, second)], axis=1)
+def _frames(axes: np.ndarray, toward: np.ndarray) -> np.ndarray:
+    """Right-handed frames whose first axes are the unit rows of axes and whose second ones lean
+    toward toward."""
+    second = toward - (axes @ toward)[:, None] * axes
+    square = np.linalg.norm(second, axis=1) < 1e-9
+    if square.any():  # toward lies along the axis: any side will do
+        side = np.where((np.abs(axes[square] @ FORWARD) < 0.9)[:, None], FORWARD, UP)
+        second[square] = np.cross(axes[square], side)
+    second = _units(second)
+    return np.stack([axes, second, np.cross(axes, second)], axis=2)
 
 
-def _sample(points: np.ndarray, at_most: int = 400) -> np.ndarray:
+def _sample(points: np.ndarray, at_most: int) -> np.ndarray:
     return points[:: max(1, len(points) // at_most)]
 
 
 def _elbow_places(shoulder: np.ndarray, elbow: np.ndarray, tip: np.ndarray, brow: np.ndarray,
-                  count: int = 32) -> list[np.ndarray]:
+                  count: int = 32) -> np.ndarray:
     """Where the elbow can be: the circle where the upper arm's sphere about the shoulder meets
     the sphere about the brow with the elbow-to-tip distance as radius."""
     upper, lower = np.linalg.norm(elbow - shoulder), np.linalg.norm(tip - elbow)
@@ -402,13 +416,13 @@ def _elbow_places(shoulder: np.ndarray, elbow: np.ndarray, tip: np.ndarray, brow
     d = np.linalg.norm(reach)
     u = reach / d
     if d >= upper + lower:
-        return [shoulder + upper * u]
+        return (shoulder + upper * u)[None]
     along = np.clip((d * d + upper * upper - lower * lower) / (2 * d), -upper, upper)
     across = np.sqrt(max(upper * upper - along * along, 0.0))
     e1 = _unit(np.cross(u, UP) if abs(u @ UP) < 0.99 else np.cross(u, FORWARD))
     e2 = np.cross(u, e1)
-    turns = np.linspace(0, 2 * np.pi, count, endpoint=False)
-    return [shoulder + along * u + across * (np.cos(t) * e1 + np.sin(t) * e2) for t in turns]
+    turns = np.linspace(0, 2 * np.pi, count, endpoint=False)[:, None]
+    return shoulder + along * u + across * (np.cos(turns) * e1 + np.sin(turns) * e2)
 
 
 def brow_point(humanoid: Humanoid, offset: float = BROW_OFFSETS[0]) -> np.ndarray:
@@ -486,6 +500,10 @@ def _slerp_matrix(a: np.ndarray, b: np.ndarray, s: float) -> np.ndarray:
 
 def _unit(v: np.ndarray) -> np.ndarray:
     return v / np.linalg.norm(v)
+
+
+def _units(rows: np.ndarray) -> np.ndarray:
+    return rows / np.linalg.norm(rows, axis=1, keepdims=True)
 
 
 # Keyframes from a file
@@ -608,9 +626,9 @@ class Clearance:
 def clearance(humanoid: Humanoid, motion: Motion, samples: int = 241) -> Clearance:
     """Sample the played-back salute: tip-to-brow distance, and how deep the hand enters head or torso."""
     body = Body.from_humanoid(humanoid)
-    plan = plan_salute(humanoid, body)
-    moving = _segment_points(humanoid, body, _descendants(body, "r_wrist"))
     obstacles = Obstacles(humanoid, body)
+    plan = plan_salute(humanoid, body, obstacles)
+    moving = _segment_points(humanoid, body, _descendants(body, "r_wrist"))
     fractions = np.linspace(0, 1, samples)
     distance, depth = np.zeros(samples), np.zeros(samples)
     for n, f in enumerate(fractions):
@@ -655,15 +673,29 @@ class Obstacles:
         """
         return max((part.depth(points, self.reach, exact) for part in self.parts), default=0.0)
 
+    def quick_depths(self, poses: np.ndarray) -> np.ndarray:
+        """penetration without ``exact`` for each of k poses of points, (k, points, 3)."""
+        depths = [part.quick_depths(poses, self.reach) for part in self.parts]
+        return np.max(depths, axis=0) if depths else np.zeros(len(poses))
+
 
 class _Solid:
     def __init__(self, geometries: list):
-        self.points = np.concatenate([g.points for g in geometries])
-        self.normals = np.concatenate([vertex_normals(g.points, g.coord_index) for g in geometries])
         offsets = np.cumsum([0] + [len(g.points) for g in geometries[:-1]])
-        self.triangles = np.concatenate([triangles(g.coord_index) + o for g, o in zip(geometries, offsets)])
+        points = np.concatenate([g.points for g in geometries])
+        faces = np.concatenate([triangles(g.coord_index) + o for g, o in zip(geometries, offsets)])
+        self.points, self.triangles = clustered(points, faces, SOLID_TRIANGLES)
+        self.normals = vertex_normals(self.points, self.triangles)
         self.triangle_points = self.points[self.triangles]
         self.tree = cKDTree(self.points)
+
+    def quick_depths(self, poses: np.ndarray, reach: float) -> np.ndarray:
+        points = poses.reshape(-1, 3)
+        distance, nearest = self.tree.query(points, distance_upper_bound=reach, workers=-1)
+        close = np.flatnonzero(np.isfinite(distance))
+        behind = np.zeros(len(points))
+        behind[close] = -np.einsum("ij,ij->i", points[close] - self.points[nearest[close]], self.normals[nearest[close]])
+        return np.maximum(behind, 0.0).reshape(poses.shape[:2]).max(axis=1)
 
     def depth(self, points: np.ndarray, reach: float, exact: bool) -> float:
         distance, nearest = self.tree.query(points, distance_upper_bound=reach)
@@ -711,9 +743,9 @@ def _has_geometry(humanoid: Humanoid, body: Body, i: int) -> bool:
     return segment is not None and segment.geometry is not None
 
 
-def vertex_normals(points: np.ndarray, coord_index: np.ndarray) -> np.ndarray:
-    """Area-weighted vertex normals of an IndexedFaceSet, turned to point away from its centre."""
-    a, b, c = triangles(coord_index).T
+def vertex_normals(points: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Area-weighted vertex normals of triangles, turned to point away from their centre."""
+    a, b, c = faces.T
     face = np.cross(points[b] - points[a], points[c] - points[a])
     normals = np.zeros_like(points)
     for corner in (a, b, c):
@@ -722,6 +754,23 @@ def vertex_normals(points: np.ndarray, coord_index: np.ndarray) -> np.ndarray:
     if np.einsum("ij,ij->", normals, points - points.mean(axis=0)) < 0:
         normals = -normals
     return normals
+
+
+def clustered(points: np.ndarray, faces: np.ndarray, most: int) -> tuple[np.ndarray, np.ndarray]:
+    """Triangles cut to about ``most`` by clustering vertices on a grid (each cell's mean):
+    the surface keeps its shape and stays closed where it was, at a coarser resolution."""
+    if len(faces) <= most:
+        return points, faces
+    low, size = points.min(axis=0), np.ptp(points, axis=0).max()
+    cells = np.sqrt(most / 2)  # a closed surface of n cells across has about 2 n^2 triangles
+    cell = np.floor((points - low) / (size / cells)).astype(np.int64)
+    key = (cell[:, 0] * 1_000_003 + cell[:, 1]) * 1_000_003 + cell[:, 2]
+    _, cluster = np.unique(key, return_inverse=True)
+    count = np.bincount(cluster)
+    merged = np.stack([np.bincount(cluster, points[:, k]) for k in range(3)], axis=1) / count[:, None]
+    faces = cluster[faces]
+    keep = (faces[:, 0] != faces[:, 1]) & (faces[:, 1] != faces[:, 2]) & (faces[:, 0] != faces[:, 2])
+    return merged, faces[keep]
 
 
 def _descendants(body: Body, name: str) -> list[int]:

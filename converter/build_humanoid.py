@@ -22,13 +22,14 @@ def build_humanoid(figure: Figure, skeleton: Skeleton, name: str | None = None, 
     standard = tables.standard(figure.hanim_version)
     _check_joint_names(figure, standard)
     root = HumanoidJoint(standard.root, skeleton.root.copy(), None, None)
+    renumber = np.empty(len(figure.mesh.vertices), dtype=np.int32)  # shared scratch: vertex -> place in its part
     joints = {root.name: root}
     for part in figure.parts.values():
         parent = _legal_parent(figure, part, standard)
         segment = Segment(
             name=standard.joints[part.joint].segment,
             part=part.name,
-            geometry=segment_geometry(figure.mesh, part),
+            geometry=segment_geometry(figure.mesh, part, renumber),
             sites=[s for s in skeleton.sites if s.part == part.name],
         )
         joints[part.joint] = HumanoidJoint(part.joint, skeleton.joints[part.name].centre.copy(), parent, segment)
@@ -84,10 +85,15 @@ def _depth_first(joints: dict[str, HumanoidJoint], root: str) -> list[HumanoidJo
     return order
 
 
-def segment_geometry(mesh: Mesh, part: Part) -> Geometry:
-    """The part's faces as an IndexedFaceSet over its own vertices."""
+def segment_geometry(mesh: Mesh, part: Part, renumber: np.ndarray | None = None) -> Geometry:
+    """The part's faces as an IndexedFaceSet over its own vertices.
+
+    ``renumber`` is scratch space of one int per mesh vertex, to be reused across parts.
+    """
     corners, sizes = mesh.corners(part.faces)
-    points, coord_index = _local_indices(mesh.vertices, mesh.corner_vertex[corners], sizes)
+    renumber = np.empty(len(mesh.vertices), dtype=np.int32) if renumber is None else renumber
+    renumber[part.vertices] = np.arange(len(part.vertices), dtype=np.int32)
+    points, coord_index = _with_face_ends(mesh.vertices[part.vertices], renumber[mesh.corner_vertex[corners]], sizes)
     geometry = Geometry(points=points, coord_index=coord_index)
     for attribute, values in (("normal", mesh.normals), ("texcoord", mesh.texcoords)):
         per_corner = getattr(mesh, f"corner_{attribute}")
@@ -105,7 +111,13 @@ def segment_geometry(mesh: Mesh, part: Part) -> Geometry:
 def _local_indices(values: np.ndarray, indices: np.ndarray, sizes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The rows used, and the indices renumbered into them, each face ended by -1."""
     used, local = np.unique(indices, return_inverse=True)
-    index = np.full(len(indices) + len(sizes), -1, dtype=np.int32)
-    face_of_corner = np.repeat(np.arange(len(sizes)), sizes)
-    index[np.arange(len(indices)) + face_of_corner] = local
-    return values[used], index
+    return _with_face_ends(values[used], local, sizes)
+
+
+def _with_face_ends(rows: np.ndarray, local: np.ndarray, sizes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    if len(sizes) and (sizes == sizes[0]).all():
+        # faces of one size (all triangles, say): a column of -1 beside them
+        return rows, np.c_[local.reshape(-1, sizes[0]), np.full(len(sizes), -1)].astype(np.int32).ravel()
+    index = np.full(len(local) + len(sizes), -1, dtype=np.int32)
+    index[np.arange(len(local)) + np.repeat(np.arange(len(sizes)), sizes)] = local
+    return rows, index

@@ -12,6 +12,7 @@ from .errors import ConversionError
 from .units import UNIT_NAMES, UP_AXES
 
 PROG = "poser2hanim"
+PROGRESS_FROM = 8 << 20  # bytes of input: smaller files convert in about a second
 
 
 def _known_output(ctx, param, value):
@@ -42,11 +43,15 @@ Examples:
   poser2hanim validate figure.x3d --schema ../schemas/x3d
 """)
 @click.version_option(__version__, prog_name=PROG)
-def main():
+@click.pass_context
+def main(context):
     """Convert a Poser figure (Wavefront OBJ, body parts as groups) into an H-Anim humanoid in X3D.
 
     Run `poser2hanim COMMAND --help` for each command.
     """
+    from .runtime import small_pages
+
+    small_pages()
 
 
 @main.command(epilog="""\b
@@ -67,14 +72,21 @@ Examples:
 @click.option("--name", help="The humanoid's name (default: from the file name).")
 @click.option("--animation", default="salute", show_default=True, metavar="salute|none|FILE.json",
               help="The motion: the fitted salute, none, or keyframes from a JSON file (see README).")
-@click.option("-v", "--verbose", count=True, help="Say what was detected and found.")
+@click.option("-v", "--verbose", count=True, help="Say what was detected and found; twice: every joint and stage time.")
 @click.option("-q", "--quiet", is_flag=True, help="Print errors only.")
-def convert(source, target, units, up, part_map, schema, name, animation, verbose, quiet):
+@click.option("--progress/--no-progress", default=None,
+              help="A progress bar when stderr is a terminal [default: for files over 8 MiB].")
+def convert(source, target, units, up, part_map, schema, name, animation, verbose, quiet, progress):
     """Convert IN.obj into the H-Anim humanoid OUT.x3d, checked before it is written."""
     from .pipeline import Options, convert as run
 
     options = Options(units=units, up=up, part_map=part_map, schema=schema, name=name, animation=animation)
-    result = _run(lambda: run(source, target, options))
+    if progress is None:
+        progress = not quiet and _size(source) >= PROGRESS_FROM
+    progress = progress and sys.stderr.isatty()  # never into logs and pipes
+    bar = _ProgressBar(source, progress)
+    result = _run(lambda: run(source, target, options, bar.stage), before_error=bar.close)
+    bar.close()
     if not quiet:
         for warning in result.warnings:
             _say(f"warning: {warning}")
@@ -131,19 +143,57 @@ def pose(source, target, angles, up, part_map):
     _run(lambda: pose_file(source, target, angles, up, part_map))
 
 
-def _run(action, exit_on_error: bool = True):
+def _size(path: str) -> int:
+    try:
+        return os.path.getsize(path)
+    except OSError:
+        return 0
+
+
+class _ProgressBar:
+    """click's progress bar, advanced by each stage's typical share of the time; or nothing."""
+
+    def __init__(self, source: str, active: bool):
+        self._bar = None
+        if active:
+            from .pipeline import STAGES
+
+            self._shares = STAGES
+            self._bar = click.progressbar(length=sum(STAGES.values()), label=os.path.basename(source), file=sys.stderr,
+                                          item_show_func=lambda stage: stage, show_eta=False)
+        self._current = None
+
+    def stage(self, name: str) -> None:
+        if self._bar is None:
+            return
+        done = self._shares[self._current] if self._current else 0
+        self._current = name
+        self._bar.update(done, name)  # the time so far, and the stage now running
+
+    def close(self) -> None:
+        """End the bar's line, full if every stage ran, before anything else is printed."""
+        if self._bar is not None:
+            if self._current == "save":
+                self._bar.update(self._bar.length - self._bar.pos, "done")
+            self._bar.render_finish()
+            self._bar = None
+
+
+def _run(action, exit_on_error: bool = True, before_error=lambda: None):
     try:
         return action()
     except ConversionError as e:
-        _error(str(e))
+        message = str(e)
     except MemoryError:
-        _error("out of memory")
+        message = "out of memory"
     except OSError as e:
-        _error(f"{e.filename or ''}: {e.strerror}" if e.filename else str(e))
+        message = f"{e.filename or ''}: {e.strerror}" if e.filename else str(e)
     except Exception as e:  # a bug: still one line, with the traceback on request
         if os.environ.get("POSER2HANIM_DEBUG"):
             raise
-        _error(f"internal error: {type(e).__name__}: {e} (set POSER2HANIM_DEBUG=1 for details)")
+        message = f"internal error: {type(e).__name__}: {e} (set POSER2HANIM_DEBUG=1 for details)"
+    before_error()
+    _error(message)
     if exit_on_error:
         sys.exit(1)
     return None
@@ -180,3 +230,5 @@ def _describe(result, verbose: int) -> None:
                  f"r {joint.radius / height:.1%} of the height, {joint.shape}")
     schema = os.path.basename(str(result.schema)) if result.schema else "no X3D schema found"
     _say(f"checked: H-Anim rules, {schema}")
+    if verbose > 1:
+        _say("seconds: " + ", ".join(f"{stage} {seconds:.2f}" for stage, seconds in result.timings.items()))

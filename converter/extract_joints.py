@@ -10,6 +10,7 @@ KD-tree per part.
 from __future__ import annotations
 
 import dataclasses
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -20,27 +21,61 @@ from .model import Figure, Joint, Site, Skeleton
 R0_FRACTION = 0.01  # r0 as a fraction of the figure's height
 MIN_POINTS = 6  # fewer boundary points than this cannot show a seam's shape
 GOOD_POINTS = 12  # a boundary set this large is fully trusted
+EDGES_PER_R0 = 2.0  # r0 is at most this many of the child's median edge lengths
+MAX_CELL_REACH = 2  # beyond this many cells around, growing the filled cells costs more than it saves
 FAR_APART_FRACTION = 0.08  # beyond this r the parts hardly touch: say so
 
 
 @dataclass
 class _PartCloud:
+    """A part's vertex positions and KD-tree, and the grid cells (of side ``cell``) its points
+    fill: a point more than a cell's reach from every filled cell is far from the part, and is
+    turned away before the tree is asked."""
+
     points: np.ndarray
     tree: cKDTree
     low: np.ndarray
     high: np.ndarray
+    keys: np.ndarray
+    cell: float
+    origin: np.ndarray
+
+    @classmethod
+    def of(cls, points: np.ndarray, cell: float, origin: np.ndarray) -> "_PartCloud":
+        keys = np.unique(_cell_keys(points, cell, origin))
+        return cls(points, cKDTree(points), points.min(axis=0), points.max(axis=0), keys, cell, origin)
+
+    @functools.lru_cache(maxsize=4)
+    def grown(self, reach: int) -> np.ndarray:
+        """The keys of every cell within ``reach`` cells of a filled one, sorted."""
+        steps = np.arange(-reach, reach + 1)
+        offsets = (steps[:, None, None] * _KEY_SPAN + steps[None, :, None]) * _KEY_SPAN + steps[None, None, :]
+        return np.unique((self.keys[:, None] + offsets.ravel()[None, :]).ravel())
+
+    __hash__ = object.__hash__
+
+
+_KEY_SPAN = 1 << 20  # cells per axis that a key can tell apart
+
+
+def _cell_keys(points: np.ndarray, cell: float, origin: np.ndarray) -> np.ndarray:
+    cells = np.floor((points - origin) / cell).astype(np.int64) + 1
+    return (cells[:, 0] * _KEY_SPAN + cells[:, 1]) * _KEY_SPAN + cells[:, 2]
 
 
 def extract_joints(figure: Figure, r0_fraction: float = R0_FRACTION) -> Skeleton:
     """Find each part's joint centre and each limb's end point."""
     height = figure.height
-    clouds = _Clouds(figure)
+    clouds = _Clouds(figure, r0_fraction * height)
     warnings: list[str] = []
     joints: dict[str, Joint] = {}
     for part in figure.parts.values():
         if part.parent is None:
             continue
-        joints[part.name] = _boundary_joint(clouds, part.name, part.parent, part.joint, r0_fraction * height)
+        # r0 is the smaller of a fraction of the height and two edges of the child's mesh: on a
+        # dense mesh a fixed fraction would sweep whole rings of faces, and fingers, into S
+        r0 = min(r0_fraction * height, EDGES_PER_R0 * median_edge(figure, part))
+        joints[part.name] = _boundary_joint(clouds, part.name, part.parent, part.joint, r0)
         if joints[part.name].radius > FAR_APART_FRACTION * height:
             warnings.append(
                 f"{part.name} and {part.parent} do not touch: no vertices within {FAR_APART_FRACTION:.0%} of the "
@@ -59,15 +94,28 @@ def extract_joints(figure: Figure, r0_fraction: float = R0_FRACTION) -> Skeleton
 class _Clouds(dict):
     """Each part's vertex positions and KD-tree, built when first asked for."""
 
-    def __init__(self, figure: Figure):
+    def __init__(self, figure: Figure, cell: float):
         super().__init__()
         self.figure = figure
+        self.cell = cell
+        self.origin = figure.mesh.vertices.min(axis=0) if len(figure.mesh.vertices) else np.zeros(3)
 
     def __missing__(self, name: str) -> _PartCloud:
-        points = self.figure.mesh.vertices[self.figure.parts[name].vertices]
-        cloud = _PartCloud(points, cKDTree(points), points.min(axis=0), points.max(axis=0))
+        cloud = _PartCloud.of(self.figure.mesh.vertices[self.figure.parts[name].vertices], self.cell, self.origin)
         self[name] = cloud
         return cloud
+
+
+def median_edge(figure: Figure, part, most: int = 4096) -> float:
+    """The median edge length of a part's faces (of up to ``most`` of them, evenly spread)."""
+    mesh = figure.mesh
+    faces = part.faces[:: max(1, len(part.faces) // most)]
+    corners, sizes = mesh.corners(faces)
+    here = mesh.corner_vertex[corners]
+    after = np.roll(corners, -1)
+    after[np.cumsum(sizes) - 1] = corners[np.cumsum(sizes) - sizes]  # each face's last corner joins its first
+    lengths = np.linalg.norm(mesh.vertices[here] - mesh.vertices[mesh.corner_vertex[after]], axis=1)
+    return float(np.median(lengths)) if len(lengths) else np.inf
 
 
 def boundary_set(child: _PartCloud, parent: _PartCloud, r0: float) -> tuple[np.ndarray, float]:
@@ -77,7 +125,7 @@ def boundary_set(child: _PartCloud, parent: _PartCloud, r0: float) -> tuple[np.n
         points = np.r_[_near(child, parent, r), _near(parent, child, r)]
         if len(points):
             # a welded seam vertex is in both parts, and an unwelded one has a twin: count each place once
-            return np.unique(points, axis=0), r
+            return _distinct_rows(points), r
         r *= 2
 
 
@@ -85,10 +133,23 @@ def _near(cloud: _PartCloud, other: _PartCloud, r: float) -> np.ndarray:
     """The points of cloud within r of some point of other."""
     inside = np.all((cloud.points > other.low - r) & (cloud.points < other.high + r), axis=1)
     candidates = cloud.points[inside]
+    reach = int(np.ceil(r / other.cell))
+    if len(candidates) and reach <= MAX_CELL_REACH:
+        grown = other.grown(reach)
+        keys = _cell_keys(candidates, other.cell, other.origin)
+        at = np.minimum(np.searchsorted(grown, keys), len(grown) - 1)
+        candidates = candidates[grown[at] == keys]
     if not len(candidates):
         return candidates
-    distance, _ = other.tree.query(candidates, distance_upper_bound=r)
+    distance, _ = other.tree.query(candidates, distance_upper_bound=r, workers=-1)
     return candidates[distance < r]
+
+
+def _distinct_rows(points: np.ndarray) -> np.ndarray:
+    """The distinct rows, in the order np.unique gives them, sorted as raw bytes."""
+    rows = np.ascontiguousarray(points).view(np.dtype((np.void, points.itemsize * points.shape[1]))).ravel()
+    _, first = np.unique(rows, return_index=True)
+    return points[np.sort(first)]
 
 
 def _boundary_joint(clouds: _Clouds, child: str, parent: str, name: str, r0: float) -> Joint:

@@ -83,14 +83,21 @@ def axis_angle(rotation: np.ndarray) -> np.ndarray:
 
 def rotation_of(axis_angle_row: np.ndarray) -> np.ndarray:
     """The rotation matrix of an (x, y, z, angle) row (Rodrigues)."""
-    axis = np.asarray(axis_angle_row[:3], float)
-    angle = float(axis_angle_row[3])
-    norm = np.linalg.norm(axis)
-    if norm < 1e-12 or angle == 0:
-        return np.eye(3)
-    k = axis / norm
-    skew = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-    return np.eye(3) + np.sin(angle) * skew + (1 - np.cos(angle)) * skew @ skew
+    row = np.asarray(axis_angle_row, float)
+    return rotations_of(row[None, :3], row[None, 3])[0]
+
+
+def rotations_of(axes: np.ndarray, angles: np.ndarray) -> np.ndarray:
+    """Rotation matrices (k, 3, 3) about k axes, not necessarily unit, by k angles; a zero axis
+    gives the identity."""
+    norms = np.linalg.norm(axes, axis=1)
+    k = axes / np.where(norms < 1e-12, 1.0, norms)[:, None]
+    angles = np.where(norms < 1e-12, 0.0, angles)
+    skew = np.zeros((len(k), 3, 3))
+    skew[:, 0, 1], skew[:, 0, 2], skew[:, 1, 2] = -k[:, 2], k[:, 1], -k[:, 0]
+    skew -= skew.transpose(0, 2, 1)
+    return (np.eye(3) + np.sin(angles)[:, None, None] * skew
+            + (1 - np.cos(angles))[:, None, None] * (skew @ skew))
 
 
 def homogeneous(rotation: np.ndarray, translation: np.ndarray) -> np.ndarray:

@@ -168,19 +168,25 @@ def _merge_unknown_groups(mesh, face_code, group_code, names, warnings) -> np.nd
 
 
 def _face_vertices(mesh: Mesh, faces: np.ndarray, with_owner: bool = False):
-    """The distinct vertices of the given faces (and, for each, the position in faces of one that uses it)."""
+    """The distinct vertices of the given faces, sorted (and, for each, the position in faces of
+    one that uses it)."""
     corners, _ = mesh.corners(faces)
-    vertices, first = np.unique(mesh.corner_vertex[corners], return_index=True)
     if not with_owner:
-        return vertices
+        used = np.zeros(len(mesh.vertices), dtype=bool)  # marking beats sorting for big parts
+        used[mesh.corner_vertex[corners]] = True
+        return np.flatnonzero(used)
+    vertices, first = np.unique(mesh.corner_vertex[corners], return_index=True)
     face_of_corner = np.repeat(np.arange(len(faces)), mesh.face_sizes()[faces])
     return vertices, face_of_corner[first]
 
 
 def _build_parts(mesh: Mesh, mapping: PartMap, names: list[str], face_code: np.ndarray) -> dict[str, Part]:
-    order = np.argsort(face_code, kind="stable")
+    order = np.argsort(face_code.astype(np.int16), kind="stable")  # a radix sort for 16-bit keys
     bounds = np.searchsorted(face_code[order], np.arange(len(names) + 1))
     present = [name for i, name in enumerate(names) if bounds[i + 1] > bounds[i]]
+    groups = max(len(mesh.group_names), 1)
+    pairs = np.flatnonzero(np.bincount(face_code * groups + mesh.face_group, minlength=len(names) * groups))
+    groups_of = {code: (pairs[pairs // groups == code] % groups).tolist() for code in range(len(names))}
     spine_joint = next((mapping.parts[n].joint for n in names if mapping.parts[n].spine), None)
     lowest_spine = next((n for n in present if mapping.parts[n].spine), None)
     parts = {}
@@ -194,9 +200,9 @@ def _build_parts(mesh: Mesh, mapping: PartMap, names: list[str], face_code: np.n
             joint=spine_joint if name == lowest_spine else definition.joint,
             faces=faces,
             vertices=_face_vertices(mesh, faces),
-            groups=sorted({" ".join(mesh.group_names[g]) for g in np.unique(mesh.face_group[faces]).tolist()}),
+            groups=sorted({" ".join(mesh.group_names[g]) for g in groups_of[i]}),
             spine=definition.spine,
-            line=min(mesh.group_lines[g] for g in np.unique(mesh.face_group[faces]).tolist()),
+            line=min(mesh.group_lines[g] for g in groups_of[i]),
         )
     # a part ends its limb unless the limb goes on: some part below it has an end site of its own
     continued = set()

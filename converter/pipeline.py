@@ -5,8 +5,10 @@ from __future__ import annotations
 import os
 import tempfile
 import threading
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Callable
 
 from lxml import etree
 
@@ -19,7 +21,7 @@ from .map_parts import map_parts, part_map
 from .model import Figure, Humanoid, Motion, Skeleton
 from .units import to_metres
 from .validate import Report, load_schema, schema_file, validate
-from .write_x3d import X3D_VERSIONS, write_x3d
+from .write_x3d import ELEMENTS, X3D_VERSIONS, write_x3d
 
 
 @dataclass
@@ -31,6 +33,9 @@ class Options:
     schema: str | Path | None = None
     name: str | None = None
     animation: str | Path | None = "salute"
+    skin: str = "segments"  # segments: a rigid mesh per segment; skinned: one skin weighted to the joints
+    smooth_weights: bool = False  # with skinned, blend the weights across the seams
+    xite_url: str | None = None  # the X_ITE script an .html page loads (default: its public CDN)
 
 
 @dataclass
@@ -42,40 +47,76 @@ class Result:
     tree: etree._ElementTree
     report: Report
     schema: Path | None
-    data: bytes = b""
     warnings: list[str] = field(default_factory=list)
+    timings: dict[str, float] = field(default_factory=dict)  # stage -> seconds
 
 
-def convert(source: str | Path, target: str | Path | None, options: Options | None = None) -> Result:
-    """Convert one OBJ file to an X3D file; with target None, only build and check the document."""
+# The stages in order, with their rough share of a big conversion's time in percent (bench/perf.py)
+STAGES = {"read": 34, "map": 3, "joints": 15, "build": 6, "animate": 6, "write": 20, "validate": 6, "save": 10}
+
+
+class _Clock:
+    """Times the stages and tells a progress callback as each one starts."""
+
+    def __init__(self, progress: Callable[[str], None] | None):
+        self.timings: dict[str, float] = {}
+        self._progress = progress
+        self._stage, self._start = None, time.perf_counter()
+
+    def start(self, stage: str) -> None:
+        self.stop()
+        self._stage, self._start = stage, time.perf_counter()
+        if self._progress:
+            self._progress(stage)
+
+    def stop(self) -> None:
+        if self._stage is not None:
+            self.timings[self._stage] = time.perf_counter() - self._start
+            self._stage = None
+
+
+def convert(source: str | Path, target: str | Path | None, options: Options | None = None,
+            progress: Callable[[str], None] | None = None) -> Result:
+    """Convert one OBJ file to an X3D file; with target None, only build and check the document.
+
+    ``progress`` is called with each stage's name (STAGES) as it starts.
+    """
     options = options or Options()
+    clock = _Clock(progress)
     if target is not None:
         check_writable(target)
     encode = _encoder(target) if target is not None else None
     schema_path = schema_file(options.x3d_version, options.schema)
-    schema_loader = _Background(load_schema, schema_path) if schema_path else None
-    result = build(source, options)
+    schema_loader = _Background(load_schema, schema_path, ELEMENTS) if schema_path else None
+    result = build(source, options, clock)
+    clock.start("validate")
     schema = schema_loader.result() if schema_loader else None
-    report = validate(result.tree, schema, str(target or source))
-    result.report, result.schema = report, schema_path
+    report = validate(result.tree, schema, str(target or source), result.humanoid)
+    result.report, result.schema, result.timings = report, schema_path, clock.timings
     if not report.ok:
         first = report.problems[0]
         more = f" (and {len(report.problems) - 1} more)" if len(report.problems) > 1 else ""
         raise ConversionError(f"the X3D document fails validation: {first}{more}", str(target or source))
     if encode is not None:
-        result.data = encode(result.tree)
-        write_atomically(target, result.data)
+        clock.start("save")
+        write_atomically(target, encode(result.tree, xite_url=options.xite_url))
+    clock.stop()
     return result
 
 
-def build(source: str | Path, options: Options) -> Result:
+def build(source: str | Path, options: Options, clock: _Clock | None = None) -> Result:
     """Every stage up to the X3D tree, without validating or writing it."""
+    clock = clock or _Clock(None)
     version = X3D_VERSIONS[options.x3d_version]
     read = formats.reader_for(source) or formats.READERS[".obj"]
+    clock.start("read")
     mesh = read(source)
+    clock.start("map")
     figure = map_parts(mesh, version.hanim, part_map(version.hanim, options.part_map))
     figure = to_metres(figure, options.units, options.up)
+    clock.start("joints")
     skeleton = extract_joints(figure)
+    clock.start("build")
     units = figure.units
     info = [
         f"height={figure.height:.3f}",
@@ -88,9 +129,13 @@ def build(source: str | Path, options: Options) -> Result:
     if animation == "salute" and not can_salute(humanoid):
         warnings.append("no salute: the figure lacks a right arm or a head")
         animation = None
+    clock.start("animate")
     motion = animate(humanoid, animation)
+    clock.start("write")
     tree = write_x3d(humanoid, motion, options.x3d_version, meta={"source": Path(source).name})
-    return Result(figure, skeleton, humanoid, motion, tree, Report(str(source)), None, warnings=warnings)
+    clock.stop()
+    return Result(figure, skeleton, humanoid, motion, tree, Report(str(source)), None, warnings=warnings,
+                  timings=clock.timings)
 
 
 def _encoder(target: str | Path):

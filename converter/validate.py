@@ -6,6 +6,7 @@ network access, so a hostile file can neither read local files nor call out.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import os
 from dataclasses import dataclass, field
@@ -16,6 +17,7 @@ from lxml import etree
 
 from . import tables
 from .errors import ConversionError
+from .model import Humanoid
 
 SCHEMA_ENV = "POSER2HANIM_SCHEMA_DIR"
 BOUNDS_MARGIN = 0.05  # joints may lie this fraction of the figure's size outside its geometry
@@ -78,31 +80,181 @@ def schema_file(x3d_version: str, explicit: str | Path | None = None) -> Path | 
     return None
 
 
-@functools.lru_cache(maxsize=4)
-def load_schema(path: Path) -> etree.XMLSchema:
+_XS = "{http://www.w3.org/2001/XMLSchema}"
+
+
+@dataclass(frozen=True)
+class Schema:
+    """A compiled X3D XSD, and the elements it was compiled in full for (None: every one)."""
+
+    path: Path
+    xsd: etree.XMLSchema
+    elements: frozenset[str] | None = None
+
+    def covers(self, root: etree._Element) -> bool:
+        return self.elements is None or document_elements(root) <= self.elements
+
+
+def document_elements(root: etree._Element) -> frozenset[str]:
+    return frozenset(e.tag for e in root.iter() if isinstance(e.tag, str))
+
+
+@functools.lru_cache(maxsize=8)
+def load_schema(path: Path, elements: frozenset[str] | None = None) -> Schema:
+    """The official XSD, compiled.
+
+    With ``elements``, only those element declarations keep their content.  Every other
+    global element keeps its name, so every content model is unchanged, but compiles to an
+    empty type.  For a document made of those elements alone the verdict and the messages
+    are the full schema's (tests/test_validate.py compares them), and compiling takes a
+    tenth of the time: the full X3D 3.3 schema takes over a second.
+    """
     try:
-        return etree.XMLSchema(etree.parse(str(path), etree.XMLParser(no_network=True)))
+        document = etree.parse(str(path), etree.XMLParser(no_network=True, remove_comments=True))
+        if elements is not None:
+            _focus(document.getroot(), elements)
+        return Schema(Path(path), etree.XMLSchema(document), elements)
     except (etree.XMLSchemaParseError, etree.XMLSyntaxError, OSError) as e:
         raise ConversionError(f"not a usable XML Schema: {e}", str(path)) from None
 
 
-def check_schema(tree: etree._ElementTree, schema: etree.XMLSchema) -> list[Problem]:
-    if schema.validate(tree):
-        return []
-    return [Problem(e.message, e.line or None) for e in schema.error_log]
+def _focus(schema: etree._Element, elements: frozenset[str]) -> None:
+    for annotation in list(schema.iter(f"{_XS}annotation")):  # documentation only
+        annotation.getparent().remove(annotation)
+    for declaration in schema.iterchildren(f"{_XS}element"):
+        if declaration.get("name") not in elements:
+            declaration.attrib.pop("type", None)
+            for child in list(declaration):
+                declaration.remove(child)
+            etree.SubElement(declaration, f"{_XS}complexType")
+
+
+def check_schema(tree: etree._ElementTree, schema: Schema, shorten_arrays: bool = False) -> list[Problem]:
+    """The XSD's verdict.  With ``shorten_arrays`` the long geometry arrays are cut to their first
+    few values while the XSD looks (its regular expressions crawl through megabytes of numbers);
+    check_arrays then checks every value of them, and more strictly."""
+    if not schema.covers(tree.getroot()):
+        schema = load_schema(schema.path, document_elements(tree.getroot()))
+    with _shortened(tree.getroot(), shorten_arrays):
+        if schema.xsd.validate(tree):
+            return []
+        return [Problem(e.message, e.line or None) for e in schema.xsd.error_log]
+
+
+# Geometry arrays: (node, field) -> values per item
+ARRAYS = {
+    ("Coordinate", "point"): 3, ("Normal", "vector"): 3, ("TextureCoordinate", "point"): 2,
+    ("IndexedFaceSet", "coordIndex"): 1, ("IndexedFaceSet", "normalIndex"): 1, ("IndexedFaceSet", "texCoordIndex"): 1,
+}
+LONG_ARRAY = 4096  # characters: shorter arrays go to the XSD whole
+KEPT_NUMBERS = 12  # how many numbers a shortened array keeps: whole items of 1, 2, 3 or 4
+
+
+@contextlib.contextmanager
+def _shortened(root: etree._Element, active: bool):
+    saved = []
+    if active:
+        for (node, field), _ in ARRAYS.items():
+            for element in root.iter(node):
+                value = element.get(field)
+                if value is not None and len(value) > LONG_ARRAY:
+                    saved.append((element, field, value))
+                    element.set(field, " ".join(value[:LONG_ARRAY].split()[:KEPT_NUMBERS]))
+    try:
+        yield
+    finally:
+        for element, field, value in saved:
+            element.set(field, value)
+
+
+def check_arrays(root: etree._Element) -> list[Problem]:
+    """Every IndexedFaceSet's arrays: numbers all through, whole items, indices in range,
+    index lists that match the coordinate index face for face."""
+    problems = []
+    for faces in root.iter("IndexedFaceSet"):
+        line = _line(faces)
+        counts = {}
+        for node, field in (("Coordinate", "point"), ("Normal", "vector"), ("TextureCoordinate", "point")):
+            child = faces.find(node)
+            if child is None or child.get("USE"):
+                continue
+            values = _numbers(child.get(field, ""))
+            size = ARRAYS[node, field]
+            if values is None or len(values) % size or not np.isfinite(values).all():
+                problems.append(Problem(f"{node} {field} is not a list of finite {size}-vectors", _line(child)))
+                continue
+            counts[node] = len(values) // size
+        coord = _indices(faces.get("coordIndex", ""))
+        if coord is None:
+            problems.append(Problem("coordIndex is not a list of integers", line))
+            continue
+        problems += _check_index(coord, counts.get("Coordinate"), "coordIndex", line)
+        for field, node in (("normalIndex", "Normal"), ("texCoordIndex", "TextureCoordinate")):
+            if faces.get(field) is None:
+                continue
+            index = _indices(faces.get(field))
+            if index is None or len(index) != len(coord) or not np.array_equal(index < 0, coord < 0):
+                problems.append(Problem(f"{field} does not match coordIndex face for face", line))
+            else:
+                problems += _check_index(index, counts.get(node), field, line)
+    return problems
+
+
+def check_geometry(humanoid: Humanoid) -> list[Problem]:
+    """check_arrays for the humanoid's own arrays, before they are written."""
+    problems = []
+    for segment in humanoid.segments:
+        geometry = segment.geometry
+        if geometry is None:
+            continue
+        where = f"segment {segment.name}: "
+        for name, values, size in (("points", geometry.points, 3), ("normals", geometry.normals, 3),
+                                   ("texture coordinates", geometry.texcoords, 2)):
+            if values is not None and (values.ndim != 2 or values.shape[1] != size or not np.isfinite(values).all()):
+                problems.append(Problem(where + f"{name} are not finite {size}-vectors"))
+        problems += [Problem(where + p.message) for p in _check_index(geometry.coord_index, len(geometry.points), "coordIndex", None)]
+        for field, index, values in (("normalIndex", geometry.normal_index, geometry.normals),
+                                     ("texCoordIndex", geometry.texcoord_index, geometry.texcoords)):
+            if index is None:
+                continue
+            if len(index) != len(geometry.coord_index) or not np.array_equal(index < 0, geometry.coord_index < 0):
+                problems.append(Problem(where + f"{field} does not match coordIndex face for face"))
+            else:
+                problems += [Problem(where + p.message) for p in _check_index(index, len(values), field, None)]
+    return problems
+
+
+def _indices(text: str) -> np.ndarray | None:
+    values = _numbers(text)
+    if values is None or not np.array_equal(values, np.round(values)):
+        return None
+    return values.astype(np.int64)
+
+
+def _check_index(index: np.ndarray, count: int | None, field: str, line: int | None) -> list[Problem]:
+    if count is None:
+        return [Problem(f"{field} has no values to index", line)] if len(index) else []
+    if len(index) and (index.min() < -1 or index.max() >= count):
+        return [Problem(f"{field} reaches outside its {count} values", line)]
+    ends = np.flatnonzero(index == -1)
+    sizes = np.diff(np.r_[-1, ends])
+    if len(index) and (index[-1] != -1 or (sizes < 4).any()):
+        return [Problem(f"{field} has a face of fewer than 3 corners, or one not ended by -1", line)]
+    return []
 
 
 # The H-Anim rules
 
 
-def check_hanim(tree: etree._ElementTree) -> list[Problem]:
+def check_hanim(tree: etree._ElementTree, bounds: np.ndarray | None = None) -> list[Problem]:
+    """The H-Anim rules; joint centres are checked against bounds, or the document's own geometry."""
     root = tree.getroot()
     problems = _check_defs(root) + _check_routes(root)
     humanoids = root.findall(".//HAnimHumanoid")
     if not humanoids:
         problems.append(Problem("no HAnimHumanoid"))
     for humanoid in humanoids:
-        problems += _check_humanoid(humanoid)
+        problems += _check_humanoid(humanoid, bounds)
     return problems
 
 
@@ -122,7 +274,7 @@ def _check_defs(root: etree._Element) -> list[Problem]:
     return problems
 
 
-def _check_humanoid(humanoid: etree._Element) -> list[Problem]:
+def _check_humanoid(humanoid: etree._Element, bounds: np.ndarray | None) -> list[Problem]:
     version = humanoid.get("version", "1.0")
     if version not in tables.HANIM_VERSIONS:
         return [Problem(f"HAnimHumanoid version {version} is not one of {', '.join(tables.HANIM_VERSIONS)}", _line(humanoid))]
@@ -131,7 +283,7 @@ def _check_humanoid(humanoid: etree._Element) -> list[Problem]:
     problems = _check_names(defined, standard)
     problems += _check_hierarchy(humanoid, defined["HAnimJoint"], standard)
     problems += _check_use_lists(humanoid, defined)
-    problems += _check_centres(humanoid, defined["HAnimJoint"])
+    problems += _check_centres(humanoid, defined["HAnimJoint"], bounds)
     return problems
 
 
@@ -198,15 +350,16 @@ def _check_use_lists(humanoid, defined: dict[str, list]) -> list[Problem]:
     return problems
 
 
-def _check_centres(humanoid, joints: list) -> list[Problem]:
-    points = [_numbers(c.get("point", "")) for c in humanoid.iter("Coordinate") if c.get("USE") is None]
-    points = [p.reshape(-1, 3) for p in points if p is not None and len(p) and len(p) % 3 == 0]
-    bounds = None
-    if points:
-        allpoints = np.concatenate(points)
-        low, high = allpoints.min(axis=0), allpoints.max(axis=0)
-        margin = BOUNDS_MARGIN * np.linalg.norm(high - low)
-        bounds = (low - margin, high + margin)
+def _check_centres(humanoid, joints: list, bounds: np.ndarray | None) -> list[Problem]:
+    if bounds is None:
+        points = [_numbers(c.get("point", "")) for c in humanoid.iter("Coordinate") if c.get("USE") is None]
+        points = [p.reshape(-1, 3) for p in points if p is not None and len(p) and len(p) % 3 == 0]
+        if points:
+            every = np.concatenate(points)
+            bounds = np.array([every.min(axis=0), every.max(axis=0)])
+    if bounds is not None:
+        margin = BOUNDS_MARGIN * np.linalg.norm(bounds[1] - bounds[0])
+        bounds = (bounds[0] - margin, bounds[1] + margin)
     problems = []
     for joint in joints:
         centre = _numbers(joint.get("center", "0 0 0"))
@@ -260,10 +413,19 @@ def _has_event(node_fields: dict[str, str], name: str | None, sends: bool) -> bo
 # Everything together
 
 
-def validate(tree: etree._ElementTree, schema: etree.XMLSchema | None = None, source: str = "") -> Report:
-    problems = check_hanim(tree)
+def validate(tree: etree._ElementTree, schema: Schema | None = None, source: str = "",
+             humanoid: Humanoid | None = None) -> Report:
+    """H-Anim rules, geometry arrays, and the XSD when given.
+
+    With the humanoid the tree was written from, its arrays are checked as numbers before
+    they became text, rather than parsed back, and the XSD reads shortened arrays (check_schema).
+    """
+    if humanoid is None:
+        problems = check_hanim(tree) + check_arrays(tree.getroot())
+    else:
+        problems = check_hanim(tree, humanoid.bounds) + check_geometry(humanoid)
     if schema is not None:
-        problems += check_schema(tree, schema)
+        problems += check_schema(tree, schema, shorten_arrays=humanoid is not None)
     joints = sum(1 for e in tree.getroot().iter("HAnimJoint") if e.get("USE") is None)
     return Report(source=source, problems=problems, joints=joints)
 
@@ -272,6 +434,6 @@ def validate_file(path: str | Path, schema_path: str | Path | None = None) -> Re
     tree = parse_document(path)
     version = tree.getroot().get("version", "")
     found = schema_file(version, schema_path) if version in ("3.3", "4.0") else None
-    report = validate(tree, load_schema(found) if found else None, str(path))
+    report = validate(tree, load_schema(found, document_elements(tree.getroot())) if found else None, str(path))
     report.schema = str(found) if found else None
     return report

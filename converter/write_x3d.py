@@ -14,7 +14,8 @@ from lxml import etree
 
 from . import __version__
 from .model import Geometry, Humanoid, HumanoidJoint, Motion, Segment, Site
-from .x3d_fields import COORDINATE_DECIMALS, NORMAL_DECIMALS, TEXCOORD_DECIMALS, mf, mf_string, rotation, vec3
+from .x3d_fields import (COORDINATE_DECIMALS, NORMAL_DECIMALS, TEXCOORD_DECIMALS, mf, mf_string, number_bytes,
+                         rotation, vec3)
 
 
 @dataclass(frozen=True)
@@ -35,6 +36,14 @@ X3D_VERSIONS = {
 SKIN_COLOUR = "0.8 0.62 0.5"
 FIELD_OF_VIEW = 0.785398  # the X3D default, pi / 4
 _XSI = "http://www.w3.org/2001/XMLSchema-instance"
+
+# Every element write_x3d makes; validation compiles only these declarations of the XSD in full
+ELEMENTS = frozenset({
+    "X3D", "head", "component", "meta", "Scene", "WorldInfo", "NavigationInfo", "Background", "Viewpoint",
+    "HAnimHumanoid", "HAnimJoint", "HAnimSegment", "HAnimSite", "Shape", "Appearance", "Material",
+    "IndexedFaceSet", "Coordinate", "Normal", "TextureCoordinate", "TimeSensor", "OrientationInterpolator",
+    "ROUTE",
+})
 
 
 def write_x3d(humanoid: Humanoid, motion: Motion | None = None, x3d_version: str = "3.3",
@@ -202,18 +211,20 @@ def Shape(geometry: Geometry, appearance: _Appearance) -> etree._Element:
 
 def IndexedFaceSet(geometry: Geometry) -> etree._Element:
     # Poser meshes are open at the seams and not always wound one way: draw both sides
-    node = etree.Element("IndexedFaceSet", solid="false", coordIndex=mf(geometry.coord_index))
+    node = etree.Element("IndexedFaceSet", solid="false")
+    # the arrays go in as ASCII bytes: lxml takes them without a round trip through str
+    node.set("coordIndex", number_bytes(geometry.coord_index, 0))
     if geometry.normals is not None:
-        node.set("normalIndex", mf(geometry.normal_index))
+        node.set("normalIndex", number_bytes(geometry.normal_index, 0))
     else:
         node.set("creaseAngle", "1.2")
     if geometry.texcoords is not None:
-        node.set("texCoordIndex", mf(geometry.texcoord_index))
-    etree.SubElement(node, "Coordinate", point=mf(geometry.points, COORDINATE_DECIMALS))
+        node.set("texCoordIndex", number_bytes(geometry.texcoord_index, 0))
+    etree.SubElement(node, "Coordinate").set("point", number_bytes(geometry.points, COORDINATE_DECIMALS))
     if geometry.normals is not None:
-        etree.SubElement(node, "Normal", vector=mf(geometry.normals, NORMAL_DECIMALS))
+        etree.SubElement(node, "Normal").set("vector", number_bytes(geometry.normals, NORMAL_DECIMALS))
     if geometry.texcoords is not None:
-        etree.SubElement(node, "TextureCoordinate", point=mf(geometry.texcoords, TEXCOORD_DECIMALS))
+        etree.SubElement(node, "TextureCoordinate").set("point", number_bytes(geometry.texcoords, TEXCOORD_DECIMALS))
     return node
 
 

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .runtime import blockwise
+
 _DIGITS = np.frombuffer(b"0123456789", dtype=np.uint8)
 _SPACE, _MINUS, _POINT, _NEWLINE = 32, 45, 46, 10
 
@@ -38,6 +40,7 @@ def _trailing_zero_table(decimals: int) -> np.ndarray:
 _FOUR_DIGITS = _four_digit_table()
 _TRAILING_ZEROS: dict[int, np.ndarray] = {}
 _BLOCK = 3 * 4 * 4096  # numbers formatted at a time: small enough to stay in cache
+_PARALLEL_BLOCKS = 8  # from this many blocks on, they are formatted by a pool of threads
 
 
 def number_bytes(values: np.ndarray, decimals: int, separators: np.ndarray | None = None) -> bytes:
@@ -54,9 +57,9 @@ def number_bytes(values: np.ndarray, decimals: int, separators: np.ndarray | Non
         _TRAILING_ZEROS[decimals] = _trailing_zero_table(decimals)
     if separators is None:
         separators = np.full(len(values), _SPACE, dtype=np.uint8)
-    blocks = [_format_block(values[i:i + _BLOCK], decimals, separators[i:i + _BLOCK])
-              for i in range(0, len(values), _BLOCK)]
-    return b"".join(blocks)[:-1]
+    starts = range(0, len(values), _BLOCK)
+    work = lambda i: _format_block(values[i:i + _BLOCK], decimals, separators[i:i + _BLOCK])  # noqa: E731
+    return b"".join(blockwise(work, starts, len(starts) >= _PARALLEL_BLOCKS))[:-1]
 
 
 def row_separators(count: int, row_length: int, row_end: int = _NEWLINE) -> np.ndarray:
@@ -72,45 +75,44 @@ def _format_block(values: np.ndarray, decimals: int, separators: np.ndarray) -> 
     count = len(values)
     scaled = np.rint(values * 10.0 ** decimals).astype(np.int64) if decimals else values.astype(np.int64)
     magnitude = np.abs(scaled)
-    whole, fraction = _divide(magnitude, 10 ** decimals) if decimals else (magnitude, None)
-    groups = max(1, -(-len(str(int(whole.max()))) // 4))
-    width = 4 * groups
-    columns = 1 + width + (1 + decimals if decimals else 0) + 1
+    digits = _digits(magnitude, -(-max(decimals + 1, len(str(int(magnitude.max())))) // 4))
+    whole = digits.shape[1] - decimals
+    point = 1 + whole
+    columns = 1 + whole + (1 + decimals if decimals else 0) + 1
     chars = np.empty((count, columns), dtype=np.uint8)
     keep = np.empty((count, columns), dtype=bool)
     chars[:, 0] = _MINUS
     keep[:, 0] = scaled < 0
-    _put_digits(chars[:, 1:1 + width], whole, groups)
-    used = np.ones(count, dtype=np.int64)  # significant digits of the whole part, at least one
-    for k in range(1, width):
-        used += whole >= 10 ** k
-    np.greater_equal(np.arange(width), (width - used)[:, None], out=keep[:, 1:1 + width])
+    chars[:, 1:point] = digits[:, :whole]
+    # the whole part keeps its digits from the first that is not 0, and its last one in any case
+    np.not_equal(digits[:, :whole], _DIGITS[0], out=keep[:, 1:point])
+    np.logical_or.accumulate(keep[:, 1:point], axis=1, out=keep[:, 1:point])
+    keep[:, whole] = True
     if decimals:
-        point = 1 + width
-        fraction_used = decimals - _TRAILING_ZEROS[decimals][fraction]
+        used = decimals - _TRAILING_ZEROS[decimals][magnitude % 10 ** decimals]
         chars[:, point] = _POINT
-        keep[:, point] = fraction_used > 0
-        fraction_groups = -(-decimals // 4)
-        digits = np.empty((count, 4 * fraction_groups), dtype=np.uint8)
-        _put_digits(digits, fraction, fraction_groups)
-        chars[:, point + 1:point + 1 + decimals] = digits[:, 4 * fraction_groups - decimals:]
-        np.less(np.arange(decimals), fraction_used[:, None], out=keep[:, point + 1:point + 1 + decimals])
+        keep[:, point] = used > 0
+        chars[:, point + 1:point + 1 + decimals] = digits[:, whole:]
+        np.less(np.arange(decimals), used[:, None], out=keep[:, point + 1:point + 1 + decimals])
     chars[:, -1] = separators
     keep[:, -1] = True
     return chars[keep].tobytes()
 
 
+def _digits(numbers: np.ndarray, groups: int) -> np.ndarray:
+    """The decimal digits of non-negative integers, zero-padded to 4 * groups, as ASCII bytes."""
+    out = np.empty((len(numbers), groups), dtype=np.uint32)
+    rest = numbers
+    for g in range(groups - 1, 0, -1):
+        rest, out[:, g] = _divide(rest, 10_000)
+        out[:, g] = _FOUR_DIGITS[out[:, g]]
+    out[:, 0] = _FOUR_DIGITS[rest]
+    return out.view(np.uint8).reshape(len(numbers), 4 * groups)
+
+
 def _format_huge(values: np.ndarray, separators: np.ndarray) -> bytes:
     """Numbers beyond fixed point's reach, in exponent notation, one at a time (they are rare)."""
     return b"".join(f"{float(v):.9g}".encode() + bytes([s]) for v, s in zip(values.tolist(), separators.tolist()))
-
-
-def _put_digits(target: np.ndarray, numbers: np.ndarray, groups: int) -> None:
-    """Write numbers as zero-padded digits into target's columns, four at a time from the right."""
-    rest = numbers
-    for g in range(groups - 1, -1, -1):
-        rest, four = _divide(rest, 10_000) if g else (None, rest)
-        target[:, 4 * g:4 * g + 4] = _FOUR_DIGITS[four].view(np.uint8).reshape(len(numbers), 4)
 
 
 def _divide(numbers: np.ndarray, divisor: int) -> tuple[np.ndarray, np.ndarray]:

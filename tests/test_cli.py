@@ -155,3 +155,46 @@ def test_console_script_is_installed():
     assert script, "pip install . puts poser2hanim on the PATH"
     done = subprocess.run([script, "--version"], capture_output=True, text=True)
     assert done.returncode == 0
+
+
+def run_in_terminal(*args) -> tuple[int, str]:
+    """Run the command with a pseudo-terminal as its stdout and stderr: (exit code, output)."""
+    import pty
+
+    pid, fd = pty.fork()
+    if pid == 0:  # the child
+        os.execv(sys.executable, [*CLI, *map(str, args)])
+    output = b""
+    while True:
+        try:
+            chunk = os.read(fd, 4096)
+        except OSError:  # the child closed the terminal
+            break
+        if not chunk:
+            break
+        output += chunk
+    return os.waitstatus_to_exitcode(os.waitpid(pid, 0)[1]), output.decode()
+
+
+def test_progress_bar_in_a_terminal(tmp_path, figure):
+    code, output = run_in_terminal(figure, tmp_path / "a.x3d", "--progress")
+    assert code == 0 and (tmp_path / "a.x3d").is_file()
+    assert "KoreanCharacter04Young.obj" in output and "100%" in output and "done" in output
+    for stage in ("map", "joints", "animate", "write", "validate", "save"):
+        assert stage in output
+
+
+def test_no_progress_bar_for_small_files_or_pipes(tmp_path, figure):
+    code, output = run_in_terminal(figure, tmp_path / "a.x3d")
+    assert code == 0 and "%" not in output, "small files convert without a bar"
+    done = run(figure, tmp_path / "b.x3d", "--progress")
+    assert done.returncode == 0 and done.stderr == "", "never into a pipe"
+
+
+def test_an_error_after_the_progress_bar_has_its_own_line(tmp_path):
+    bad = tmp_path / "bad.obj"
+    bad.write_text("g hip\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 7\n")
+    code, output = run_in_terminal(bad, tmp_path / "a.x3d", "--progress")
+    assert code == 1
+    error = [line for line in output.splitlines() if "error" in line]
+    assert len(error) == 1 and error[0].strip().startswith("poser2hanim: error: ") and "bad.obj:5:" in error[0]

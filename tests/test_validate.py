@@ -10,7 +10,8 @@ from lxml import etree
 from conftest import require_shared
 from converter.errors import ConversionError
 from converter.pipeline import convert
-from converter.validate import check_hanim, parse_document, validate_file
+from converter.validate import check_hanim, check_schema, document_elements, load_schema, parse_document, validate_file
+from converter.write_x3d import ELEMENTS
 
 
 @pytest.fixture(scope="module")
@@ -170,3 +171,54 @@ def test_validation_never_touches_the_network(tmp_path):
     assert requests == []
     assert "LEAKED" not in done.stdout + done.stderr
     assert done.returncode == 1 and not report.ok  # no humanoid in it, and the check says so
+
+
+# The focused schema: only the document's elements compiled in full
+
+def schema_breakages():
+    """Documents the XSD must reject, each broken in a different way."""
+    def attribute(root):
+        joint(root, "l_knee").set("center", "0 0 x")
+
+    def unknown_element(root):
+        root.find("Scene").append(etree.Element("Transformer"))
+
+    def foreign_node_in_the_wrong_place(root):
+        joint(root, "l_knee").append(etree.Element("Transform", translation="0 1 0"))
+
+    def missing_scene(root):
+        root.remove(root.find("Scene"))
+
+    def bad_enumeration(root):
+        root.find(".//TimeSensor").set("loop", "maybe")
+
+    def unknown_attribute(root):
+        root.find(".//Shape").set("colour", "red")
+
+    return [attribute, unknown_element, foreign_node_in_the_wrong_place, missing_scene, bad_enumeration,
+            unknown_attribute]
+
+
+@pytest.mark.parametrize("change", schema_breakages(), ids=lambda f: f.__name__)
+def test_the_focused_schema_gives_the_full_schemas_verdict(good, xsd33, schema_dir, change):
+    tree = copy.deepcopy(good)
+    change(tree.getroot())
+    focused = load_schema(schema_dir / "x3d-3.3.xsd", document_elements(tree.getroot()))
+    assert not xsd33.validate(tree)
+    full_messages = [(e.message, e.line or None) for e in xsd33.error_log]
+    assert [(p.message, p.line) for p in check_schema(tree, focused)] == full_messages
+
+
+def test_the_writers_element_list_covers_its_output(good, schema_dir):
+    assert document_elements(good.getroot()) <= ELEMENTS
+    focused = load_schema(schema_dir / "x3d-3.3.xsd", ELEMENTS)
+    assert focused.covers(good.getroot()) and check_schema(good, focused) == []
+
+
+def test_an_uncovered_document_is_checked_against_its_own_elements(good, xsd33, schema_dir):
+    """A Transform is valid in the Scene, but the writer's element list has none."""
+    tree = copy.deepcopy(good)
+    tree.getroot().find("Scene").append(etree.Element("Transform", translation="0 1 0"))
+    focused = load_schema(schema_dir / "x3d-3.3.xsd", ELEMENTS)
+    assert not focused.covers(tree.getroot())
+    assert xsd33.validate(tree) and check_schema(tree, focused) == []

@@ -1,7 +1,9 @@
 """File formats, one module each, and the registry that picks one by file name.
 
-Readers turn a path into a Mesh; encoders turn the X3D scene tree into bytes.
-Adding a format means adding its module and one line here.
+Readers turn a path into a Mesh; encoders turn the X3D scene tree (the XML
+encoding, as write_x3d makes it) into bytes: ``encode(tree, **settings)``, where
+settings are the output options some encoders take (``xite_url``), ignored by the
+rest.  Adding a format means adding its module and one line here.
 """
 
 from __future__ import annotations

@@ -10,6 +10,7 @@ vertex or per face, except to find and report the first bad line.
 from __future__ import annotations
 
 import gzip
+import os
 import warnings
 from pathlib import Path
 
@@ -17,6 +18,7 @@ import numpy as np
 
 from ..errors import ConversionError
 from ..model import Mesh
+from ..runtime import blockwise
 
 _SPACE, _NEWLINE, _HASH, _SLASH, _BACKSLASH, _CR = 32, 10, 35, 47, 92, 13
 _WHITESPACE = np.zeros(256, dtype=bool)
@@ -36,6 +38,7 @@ _KEYWORD_LENGTH = {V: 1, VT: 2, VN: 2, F: 1}
 _INDEX_NAMES = {V: "vertex", VT: "texture coordinate", VN: "normal"}
 # Beyond this many runs of same-kind lines, gather with a byte mask instead of slices.
 _MAX_RUNS = 4096
+_BLOCK = 1 << 22  # bytes scanned at a time
 
 
 def read(path: str | Path) -> Mesh:
@@ -62,18 +65,39 @@ def parse(data: bytes, source: str = "<obj>") -> Mesh:
     _reject_non_text(data, source)
     data = _plain_text(data)
     lines = _Lines(data, source)
-    vertices = _number_rows(lines, V, (3, 4, 6, 7), "vertex", 3)  # x y z [w] or x y z r g b
-    _check_finite(lines, vertices)
-    texcoords = _number_rows(lines, VT, (1, 2, 3), "texture coordinate", 2)
-    normals = _number_rows(lines, VN, (3,), "normal", 3)
+    # of a bad vertex and a bad face, the earlier line is reported
+    numbers, faces = _earliest_error(lambda: _vertex_data(lines), lambda: _faces(lines, _groups(lines)))
+    vertices, texcoords, normals = numbers
     return Mesh(
         source=source,
         vertices=vertices,
         texcoords=texcoords if len(texcoords) else None,
         normals=normals if len(normals) else None,
         line_count=max(1, len(lines.physical_newlines) + (not data.endswith(b"\n"))),
-        **_faces(lines, _groups(lines)),
+        **faces,
     )
+
+
+def _vertex_data(lines: "_Lines") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    vertices = _number_rows(lines, V, (3, 4, 6, 7), "vertex", 3)  # x y z [w] or x y z r g b
+    _check_finite(lines, vertices)
+    texcoords = _number_rows(lines, VT, (1, 2, 3), "texture coordinate", 2)
+    normals = _number_rows(lines, VN, (3,), "normal", 3)
+    return vertices, texcoords, normals
+
+
+def _earliest_error(*jobs):
+    """Every job's result; when some fail, the error with the earliest line."""
+    outcomes = []
+    for job in jobs:
+        try:
+            outcomes.append((job(), None))
+        except ConversionError as error:
+            outcomes.append((None, error))
+    errors = [e for _, e in outcomes if e is not None]
+    if errors:
+        raise min(errors, key=lambda e: e.line or 0)
+    return [result for result, _ in outcomes]
 
 
 def _plain_text(data: bytes) -> bytes:
@@ -103,14 +127,14 @@ class _Lines:
     def __init__(self, data: bytes, source: str):
         self.source = source
         buf = np.frombuffer(data, dtype=np.uint8)
-        newlines = np.flatnonzero(buf == _NEWLINE)
+        newlines = _positions(buf, _NEWLINE)
         self.physical_newlines = newlines
         if data.find(b"\\") >= 0:
             buf = buf.copy()
             newlines = _join_continued_lines(buf, newlines)
         self.buf = buf
-        self.starts = np.r_[0, newlines + 1]
-        self.stops = np.r_[newlines, len(buf)]
+        self.starts = np.r_[np.zeros(1, newlines.dtype), newlines + 1]
+        self.stops = np.r_[newlines, np.array([len(buf)], newlines.dtype)]
         self.ends = self.stops
         if _has_trailing_comments(data, buf, self.starts):
             self.ends = _comment_starts(buf, self.starts, self.stops)
@@ -132,7 +156,9 @@ class _Lines:
     def _classify(self) -> np.ndarray:
         length = self.ends - self.starts
         last = max(len(self.buf) - 1, 0)
-        b0, b1, b2 = (np.where(length > i, self._byte_at(np.minimum(self.starts + i, last)), _SPACE) for i in range(3))
+        head = self._byte_at(np.minimum(self.starts[:, None] + np.arange(3), last))  # each line's first 3 bytes
+        head[length[:, None] <= np.arange(3)] = _SPACE
+        b0, b1, b2 = head.T
         blank1, blank2 = _WHITESPACE[b1], _WHITESPACE[b2]
         is_v = b0 == ord("v")
         kind = np.full(len(self.starts), -1, dtype=np.int8)
@@ -148,7 +174,7 @@ class _Lines:
         return kind
 
     def _byte_at(self, positions: np.ndarray) -> np.ndarray:
-        return self.buf[positions] if len(self.buf) else np.full(len(positions), _SPACE, np.uint8)
+        return self.buf[positions] if len(self.buf) else np.full(positions.shape, _SPACE, np.uint8)
 
     def _classify_slowly(self, index: int) -> int:
         """Lines with leading blanks, blank lines, and statements that are passed over."""
@@ -210,7 +236,7 @@ def _gather(lines: _Lines, index: np.ndarray, kind: int) -> tuple[np.ndarray, np
     line_start, line_end = starts[index] + shift, ends[index] + shift
     for k in range(_KEYWORD_LENGTH[kind]):
         chunk[line_start + k] = _SPACE
-    commented = np.flatnonzero(ends[index] < lines.stops[index])
+    commented = np.flatnonzero(ends[index] < lines.stops[index]) if ends is not lines.stops else ()
     if len(commented):
         stop = np.minimum(lines.stops[index[commented]] + shift[commented], len(chunk))
         chunk[_ranges_mask(len(chunk), line_end[commented], stop)] = _SPACE
@@ -235,25 +261,65 @@ def _ranges_mask(size: int, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
 
 
 def _token_counts(chunk: np.ndarray, line_ends: np.ndarray) -> np.ndarray:
+    """How many whitespace-separated tokens each line has, the chunk taken a block at a time."""
     if not len(chunk):
         return np.zeros(len(line_ends), dtype=np.int64)
-    blank = chunk <= _SPACE  # the whitespace bytes, and control bytes that fail to parse anyway
-    token_start = np.flatnonzero(blank[:-1] > blank[1:]) + 1
-    if not blank[0]:
-        token_start = np.r_[0, token_start]
+    def token_starts(at: int) -> np.ndarray:
+        # the byte before the block decides whether its first byte starts a token
+        piece = chunk[max(at - 1, 0):at + _BLOCK]
+        blank = piece <= _SPACE  # the whitespace bytes, and control bytes that fail to parse anyway
+        found = (np.flatnonzero(blank[:-1] > blank[1:]) + (at if at else 1)).astype(np.int64 if len(chunk) >= 2**31 else np.int32)
+        return found if at or blank[0] else np.r_[0, found].astype(found.dtype)
+
+    blocks = range(0, len(chunk), _BLOCK)
+    token_start = np.concatenate(blockwise(token_starts, blocks, len(blocks) > 1))
     return np.diff(np.searchsorted(token_start, line_ends), prepend=0)
 
 
+def _positions(buf: np.ndarray, byte: int) -> np.ndarray:
+    """Where a byte occurs, found a block at a time (small temporaries stay in cache), as int32
+    where offsets fit."""
+    kind = np.int32 if len(buf) < 2**31 else np.int64
+    return np.concatenate([(np.flatnonzero(buf[at:at + _BLOCK] == byte) + at).astype(kind)
+                           for at in range(0, len(buf), _BLOCK)] or [np.zeros(0, kind)])
+
+
 def _parse_numbers(chunk: np.ndarray, dtype) -> np.ndarray | None:
-    """All whitespace-separated numbers in chunk, or None if something else is there."""
+    """All whitespace-separated numbers in chunk, or None if something else is there.
+
+    Integers are parsed in pieces, one per core: numpy parses them without the GIL (floats
+    it does not).
+    """
     if not len(chunk):
         return np.zeros(0, dtype)
+    pieces = 1 if np.dtype(dtype).kind == "f" or len(chunk) < 8 * _BLOCK else os.cpu_count() or 2
+    cuts = [0]
+    for k in range(1, pieces):
+        blank = np.flatnonzero(chunk[len(chunk) * k // pieces:] <= _SPACE)
+        cuts.append(len(chunk) * k // pieces + int(blank[0]) if len(blank) else len(chunk))
+    cuts.append(len(chunk))
+    # the filter is the process's, so it is set once here around all the pieces' threads
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        try:
-            return np.fromstring(chunk.tobytes(), dtype=dtype, sep=" ")
-        except (ValueError, DeprecationWarning):
-            return None
+        parsed = blockwise(lambda k: _parse_piece(chunk[cuts[k]:cuts[k + 1]], dtype), range(pieces), pieces > 1)
+    if any(p is None for p in parsed):
+        return None
+    if np.dtype(dtype).kind == "i" and all(p.dtype == np.int32 for p in parsed):
+        return np.concatenate(parsed)
+    return np.concatenate([p.astype(dtype) for p in parsed])
+
+
+def _parse_piece(piece: np.ndarray, dtype) -> np.ndarray | None:
+    """The numbers of a piece; numpy's warning that it stopped early counts as a failure."""
+    if not len(piece):
+        return np.zeros(0, dtype)
+    try:
+        numbers = np.fromstring(piece.tobytes(), dtype=dtype, sep=" ")
+    except (ValueError, DeprecationWarning):
+        return None
+    if numbers.dtype.kind == "i" and len(numbers) and -2**31 < numbers.min() and numbers.max() < 2**31:
+        return numbers.astype(np.int32)  # half the memory for the face indices
+    return numbers
 
 
 def _starts(counts: np.ndarray) -> np.ndarray:
@@ -338,7 +404,7 @@ def _faces(lines: _Lines, groups) -> dict:
     resolved = {}
     for kind, values in zip((V, VT, VN), _corner_columns(numbers, corners, form, stride)):
         if values is not None:
-            defined_before = np.cumsum(lines.kind == kind)[index]
+            defined_before = np.cumsum(lines.kind == kind, dtype=np.int32)[index]
             resolved[kind] = _resolve_indices(lines, index, corners, values, defined_before, kind)
     face_group = _face_groups(index, statement_index, statement_group)
     if (face_group < 0).any():
@@ -401,7 +467,9 @@ def _resolve_indices(lines, index, corners, values, defined_before, kind) -> np.
     if len(values) and values.min() > 0:
         highest = np.maximum.reduceat(values, _starts(corners))
         if (highest <= defined_before).all():
-            return (values - 1).astype(np.int32)
+            resolved = values.astype(np.int32)  # a copy: values may be a view of the parsed numbers
+            resolved -= 1
+            return resolved
     available = np.repeat(defined_before, corners)
     absent = (values == 0) & (kind != V)
     resolved = np.where(values < 0, available + values, values - 1)

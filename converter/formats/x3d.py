@@ -7,6 +7,6 @@ from lxml import etree
 from ..write_x3d import doctype
 
 
-def encode(tree: etree._ElementTree) -> bytes:
+def encode(tree: etree._ElementTree, **settings) -> bytes:
     version = tree.getroot().get("version", "3.3")
     return etree.tostring(tree, xml_declaration=True, encoding="UTF-8", pretty_print=True, doctype=doctype(version))
