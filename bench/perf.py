@@ -37,6 +37,7 @@ from converter.extract_joints import extract_joints  # noqa: E402
 from converter.formats import obj  # noqa: E402
 from converter.map_parts import map_parts  # noqa: E402
 from converter.model import Mesh  # noqa: E402
+from converter.rest_pose import place  # noqa: E402
 from converter.units import to_metres  # noqa: E402
 from converter.validate import load_schema, validate  # noqa: E402
 from converter.write_x3d import ELEMENTS, write_x3d  # noqa: E402
@@ -110,6 +111,8 @@ def stages(path: Path, target: Path) -> list[tuple[str, float, float]]:
     mark("map")
     skeleton = extract_joints(figure)
     mark("joints")
+    figure, skeleton = place(figure, skeleton, "as-is")
+    mark("rest")
     humanoid = build_humanoid(figure, skeleton)
     motion = animate(humanoid, "salute")
     mark("build")

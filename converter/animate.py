@@ -12,6 +12,7 @@ rest.
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import json
 from dataclasses import dataclass
@@ -20,6 +21,7 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial import cKDTree
 
+from . import tables
 from .errors import ConversionError
 from .kinematics import Body, Target, axis_angle, euler_zyx, rotation_of, rotations_of, solve_ik
 from .model import Humanoid, Interpolator, Motion
@@ -66,13 +68,38 @@ SALUTE_JOINTS = ("r_shoulder", "r_elbow", "r_wrist", "skullbase")
 
 
 def can_salute(humanoid: Humanoid) -> bool:
-    names = {j.name for j in humanoid.joints}
+    names = {j.name for j in in_hanim_1_names(humanoid).joints}
     return all(n in names for n in SALUTE_JOINTS)
+
+
+def in_hanim_1_names(humanoid: Humanoid) -> Humanoid:
+    """The humanoid with HAnim 2.0 joint names turned into their H-Anim 1.0 equivalents
+    (r_radiocarpal is r_wrist), which is what the salute's code speaks; 1.0 ones unchanged."""
+    if humanoid.version == "1.0":
+        return humanoid
+    rename = lambda name: tables.hanim_1_equivalents().get(name, name)  # noqa: E731
+    joints = [dataclasses.replace(j, name=rename(j.name), parent=j.parent and rename(j.parent),
+                                  children=[rename(c) for c in j.children]) for j in humanoid.joints]
+    return dataclasses.replace(humanoid, joints=joints)
+
+
+def in_names_of(humanoid: Humanoid, motion: Motion) -> Motion:
+    """A motion on H-Anim 1.0 names, with the joints named as in the humanoid's edition."""
+    if humanoid.version == "1.0":
+        return motion
+    return _renamed(motion, {one: two for two, one in tables.hanim_1_equivalents().items()})
+
+
+def _renamed(motion: Motion, names: dict[str, str]) -> Motion:
+    return dataclasses.replace(motion, interpolators=[
+        dataclasses.replace(i, joint=names.get(i.joint, i.joint)) for i in motion.interpolators])
 
 
 def salute(humanoid: Humanoid) -> Motion:
     if not can_salute(humanoid):
         raise ConversionError(f"the salute needs the joints {', '.join(SALUTE_JOINTS)}; use --animation none")
+    edition = humanoid
+    humanoid = in_hanim_1_names(humanoid)
     body = Body.from_humanoid(humanoid)
     obstacles = Obstacles(humanoid, body)
     plan = plan_salute(humanoid, body, obstacles)
@@ -89,7 +116,7 @@ def salute(humanoid: Humanoid) -> Motion:
     keys = np.array([k for k, _ in path])
     rotations = np.array([r for _, r in path])
     interpolators = [Interpolator(body.names[i], keys.copy(), axis_angle(rotations[:, n])) for n, i in enumerate(chain)]
-    return Motion("salute", SALUTE_SECONDS, True, interpolators)
+    return in_names_of(edition, Motion("salute", SALUTE_SECONDS, True, interpolators))
 
 
 # The salute's timeline, as fractions of the cycle: the arm swings out, comes up beside the head
@@ -625,6 +652,9 @@ class Clearance:
 
 def clearance(humanoid: Humanoid, motion: Motion, samples: int = 241) -> Clearance:
     """Sample the played-back salute: tip-to-brow distance, and how deep the hand enters head or torso."""
+    if humanoid.version != "1.0":
+        motion = _renamed(motion, tables.hanim_1_equivalents())
+    humanoid = in_hanim_1_names(humanoid)
     body = Body.from_humanoid(humanoid)
     obstacles = Obstacles(humanoid, body)
     plan = plan_salute(humanoid, body, obstacles)

@@ -15,10 +15,18 @@ import numpy as np
 
 from . import tables
 from .errors import ConversionError
-from .model import Figure, Geometry, Humanoid, HumanoidJoint, Mesh, Part, Segment, Skeleton
+from .model import Figure, Geometry, Humanoid, HumanoidJoint, Mesh, Part, Segment, Skeleton, Skin
+from .skin import skin_weights
+
+SKIN_KINDS = ("segments", "skinned")
 
 
-def build_humanoid(figure: Figure, skeleton: Skeleton, name: str | None = None, info: list[str] | None = None) -> Humanoid:
+def build_humanoid(figure: Figure, skeleton: Skeleton, name: str | None = None, info: list[str] | None = None,
+                   skin: str = "segments", smooth_weights: bool = False) -> Humanoid:
+    """The H-Anim humanoid: its joint tree, a segment per part, and with ``skin="skinned"`` one
+    skin weighted to the joints as well (smoothly across the seams with ``smooth_weights``)."""
+    if skin not in SKIN_KINDS:
+        raise ValueError(f"skin must be one of {', '.join(SKIN_KINDS)}")
     standard = tables.standard(figure.hanim_version)
     _check_joint_names(figure, standard)
     root = HumanoidJoint(standard.root, skeleton.root.copy(), None, None)
@@ -34,8 +42,15 @@ def build_humanoid(figure: Figure, skeleton: Skeleton, name: str | None = None, 
         )
         joints[part.joint] = HumanoidJoint(part.joint, skeleton.joints[part.name].centre.copy(), parent, segment)
         joints[parent].children.append(part.joint)
+    pelvis = next(p.joint for p in figure.parts.values() if p.parent is None)
+    _set_initial_rotations(joints, root.name, pelvis, skeleton.posture)
+    if skeleton.posture and np.any(skeleton.posture_shift):
+        root.translation = skeleton.posture_shift.copy()
     vertices = figure.mesh.vertices
     bounds = np.array([vertices.min(axis=0), vertices.max(axis=0)])
+    view = bounds
+    if skeleton.posture_bounds is not None:  # the views frame the posture shown and the rest pose
+        view = np.array([np.minimum(bounds[0], skeleton.posture_bounds[0]), np.maximum(bounds[1], skeleton.posture_bounds[1])])
     return Humanoid(
         name=humanoid_name(name or figure.mesh.source),
         version=figure.hanim_version,
@@ -43,7 +58,45 @@ def build_humanoid(figure: Figure, skeleton: Skeleton, name: str | None = None, 
         joints=_depth_first(joints, root.name),
         bounds=bounds,
         warnings=list(figure.warnings) + list(skeleton.warnings),
+        loa=level_of_articulation(set(joints), standard),
+        view_bounds=view,
+        skin=skinned(figure, skeleton, smooth_weights, renumber) if skin == "skinned" else None,
     )
+
+
+def skinned(figure: Figure, skeleton: Skeleton, smooth: bool, renumber: np.ndarray | None = None) -> Skin:
+    body, weights = skin_weights(figure, skeleton, smooth)
+    geometry = segment_geometry(figure.mesh, body, renumber)
+    # the file's normals would stay put while the skin bends: leave shading to the browser
+    geometry.normals = geometry.normal_index = None
+    return Skin(geometry, weights)
+
+
+def _set_initial_rotations(joints: dict[str, HumanoidJoint], root: str, pelvis: str,
+                           posture: dict[str, np.ndarray]) -> None:
+    """Joint rotations that show the posture: each segment's rotation from rest, seen from its
+    parent joint's segment.  The root takes the pelvis's, so the spine and the legs turn with it."""
+    if not posture:
+        return
+    world = {root: posture.get(pelvis, np.eye(3))}
+    for name, joint in joints.items():  # parents before children
+        if name == root:
+            joint.rotation = world[root]
+            continue
+        world[name] = posture.get(name, world[joint.parent])
+        joint.rotation = world[joint.parent].T @ world[name]
+
+
+def level_of_articulation(joints: set[str], standard: tables.Standard) -> int:
+    """The highest H-Anim LOA whose every joint the humanoid has (each LOA includes the lower
+    ones); -1 when not even LOA 0's root is there."""
+    levels = sorted({j.loa for j in standard.joints.values()})
+    reached = -1
+    for level in levels:
+        if any(j.loa <= level and j.name not in joints for j in standard.joints.values()):
+            break
+        reached = level
+    return reached
 
 
 def humanoid_name(source: str) -> str:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import sys
 
@@ -13,14 +14,23 @@ from .units import UNIT_NAMES, UP_AXES
 
 PROG = "poser2hanim"
 PROGRESS_FROM = 8 << 20  # bytes of input: smaller files convert in about a second
+COMPLETE_VAR = "_POSER2HANIM_COMPLETE"  # click's: _{PROG}_COMPLETE
 
 
 def _known_output(ctx, param, value):
     from .formats import ENCODERS, encoder_for
 
-    if encoder_for(value) is None:
-        raise click.BadParameter(f"the file name must end in {', '.join(ENCODERS)}")
+    if value != "-" and encoder_for(value) is None:
+        raise click.BadParameter(f"the file name must end in {', '.join(ENCODERS)}, or be - for standard output")
     return value
+
+
+def _ending_in(*suffixes: str):
+    def check(ctx, param, value):
+        if value is not None and not value.lower().endswith(suffixes):
+            raise click.BadParameter(f"the file name must end in {' or '.join(suffixes)}")
+        return value
+    return check
 
 
 class _ConvertByDefault(click.Group):
@@ -36,11 +46,21 @@ class _ConvertByDefault(click.Group):
 
 
 @click.group(cls=_ConvertByDefault, context_settings={"help_option_names": ["-h", "--help"]},
-             epilog="""\b
+             epilog=f"""\b
 Examples:
   poser2hanim figure.obj figure.x3d
-  poser2hanim figure.obj figure.x3d --units cm -v
+  poser2hanim figure.obj figure.x3d --units cm -v --report joints.csv --preview check.png
+  poser2hanim - figure.x3d < figure.obj
+  poser2hanim figure.obj - --format x3dv | gzip > figure.x3dv.gz
+  poser2hanim batch library/*.obj -o out -j 4
+  poser2hanim inspect figure.obj --json
   poser2hanim validate figure.x3d --schema ../schemas/x3d
+  poser2hanim pose figure.obj raised.obj --angles raise-arm.json
+  poser2hanim schema fetch && poser2hanim schema path
+\b
+Shell completion (bash, zsh or fish), e.g. in ~/.bashrc:
+  eval "$(poser2hanim completion bash)"
+which is the same as eval "$({COMPLETE_VAR}=bash_source poser2hanim)".
 """)
 @click.version_option(__version__, prog_name=PROG)
 @click.pass_context
@@ -54,44 +74,187 @@ def main(context):
     small_pages()
 
 
+# The options of a conversion: convert and batch take the same list
+
+_UNITS = click.option("--units", type=click.Choice(UNIT_NAMES), default="auto", show_default=True,
+                      help="Unit of the OBJ's numbers; auto takes the one that makes a 1.2-2.2 m person.")
+_UP = click.option("--up", type=click.Choice(UP_AXES), default="y", show_default=True, help="The OBJ's up axis.")
+_MAP = click.option("--map", "part_map", type=click.Path(dir_okay=False),
+                    help="TOML or JSON file that extends the Poser part table.")
+_X3D_VERSION = click.option("--x3d-version", type=click.Choice(("3.3", "4.0")), default="3.3", show_default=True,
+                            help="3.3: H-Anim 1.0 (ISO/IEC 19774:2006); 4.0: HAnim 2.0 names, loa, skeletalConfiguration.")
+CONVERSION_OPTIONS = (
+    _UNITS,
+    _UP,
+    _MAP,
+    click.option("--schema", type=click.Path(), envvar="POSER2HANIM_SCHEMA_DIR",
+                 help="X3D XSD file or folder to validate against [env: POSER2HANIM_SCHEMA_DIR; "
+                      "default: the cache that `schema fetch` fills]."),
+    _X3D_VERSION,
+    click.option("--skin", type=click.Choice(("segments", "skinned")), default="segments", show_default=True,
+                 help="segments: a rigid mesh per segment; skinned: one skin mesh weighted to the joints."),
+    click.option("--smooth-weights", is_flag=True, help="With --skin skinned: blend the weights across the seams."),
+    click.option("--rest-pose", type=click.Choice(("as-is", "hanim", "tpose")), default="as-is", show_default=True,
+                 help="The default pose: as modelled; H-Anim's (arms down the sides); or arms out level. "
+                      "hanim and tpose keep the modelled posture as the joints' initial rotations."),
+    click.option("--xite-url", metavar="URL", help="For .html: the X_ITE script to load [default: its public CDN]."),
+    click.option("--name", help="The humanoid's name (default: from the file name)."),
+    click.option("--animation", default="salute", show_default=True, metavar="salute|none|FILE.json",
+                 help="The motion: the fitted salute, none, or keyframes from a JSON file (see README)."),
+    # jobs.output_formats(), spelt out so that the command line starts without loading the encoders
+    click.option("--format", "output_format", type=click.Choice(("x3d", "x3dv", "wrl", "x3dj", "json", "html")),
+                 help="The encoding where no file name gives one: OUT - (standard output) of convert, "
+                      "every output of batch [default: x3d]."),
+    click.option("-v", "--verbose", count=True, help="Say what was detected and found; twice: every joint and stage time."),
+    click.option("-q", "--quiet", is_flag=True, help="Print errors only."),
+    click.option("--progress/--no-progress", default=None,
+                 help="A progress bar when stderr is a terminal [default: convert, for files over 8 MiB; batch, always]."),
+)
+
+
+def conversion_options(command):
+    for option in reversed(CONVERSION_OPTIONS):
+        command = option(command)
+    return command
+
+
+def _options(fmt: str, units, up, part_map, schema, x3d_version, skin, smooth_weights, rest_pose, xite_url, name,
+             animation):
+    """The pipeline's Options from the conversion options, after the checks that need several of them."""
+    from .pipeline import Options
+
+    if smooth_weights and skin != "skinned":
+        raise click.UsageError("--smooth-weights needs --skin skinned")
+    if fmt == "wrl" and x3d_version != "3.3":
+        raise click.UsageError(".wrl carries H-Anim 1.1 (VRML97): use --x3d-version 3.3")
+    return Options(units=units, up=up, part_map=part_map, schema=schema, name=name, animation=animation,
+                   x3d_version=x3d_version, skin=skin, smooth_weights=smooth_weights, xite_url=xite_url,
+                   rest_pose=rest_pose)
+
+
 @main.command(epilog="""\b
 Examples:
   poser2hanim convert figure.obj figure.x3d
   poser2hanim figure.obj figure.x3d --units in --up z
   poser2hanim figure.obj figure.x3d --map custom-parts.toml -v
+  poser2hanim figure.obj figure.x3d --report joints.json --preview check.png
+  poser2hanim - figure.x3d < figure.obj
+  poser2hanim figure.obj - --format x3dv > figure.x3dv
 """)
 @click.argument("source", metavar="IN.obj")
 @click.argument("target", metavar="OUT.x3d", callback=_known_output)
-@click.option("--units", type=click.Choice(UNIT_NAMES), default="auto", show_default=True,
-              help="Unit of the OBJ's numbers; auto takes the one that makes a 1.2-2.2 m person.")
-@click.option("--up", type=click.Choice(UP_AXES), default="y", show_default=True, help="The OBJ's up axis.")
-@click.option("--map", "part_map", type=click.Path(dir_okay=False),
-              help="TOML or JSON file that extends the Poser part table.")
-@click.option("--schema", type=click.Path(), envvar="POSER2HANIM_SCHEMA_DIR",
-              help="X3D XSD file or folder to validate against [env: POSER2HANIM_SCHEMA_DIR].")
-@click.option("--name", help="The humanoid's name (default: from the file name).")
-@click.option("--animation", default="salute", show_default=True, metavar="salute|none|FILE.json",
-              help="The motion: the fitted salute, none, or keyframes from a JSON file (see README).")
-@click.option("-v", "--verbose", count=True, help="Say what was detected and found; twice: every joint and stage time.")
-@click.option("-q", "--quiet", is_flag=True, help="Print errors only.")
-@click.option("--progress/--no-progress", default=None,
-              help="A progress bar when stderr is a terminal [default: for files over 8 MiB].")
-def convert(source, target, units, up, part_map, schema, name, animation, verbose, quiet, progress):
-    """Convert IN.obj into the H-Anim humanoid OUT.x3d, checked before it is written."""
-    from .pipeline import Options, convert as run
+@conversion_options
+@click.option("--report", type=click.Path(dir_okay=False), callback=_ending_in(".json", ".csv"),
+              metavar="FILE.json|FILE.csv",
+              help="Also write each joint's part, centre (metres, the output's frame), r, |S|, shape and confidence.")
+@click.option("--preview", type=click.Path(dir_okay=False), callback=_ending_in(".png"), metavar="FILE.png",
+              help="Also draw the figure from the front and the side with its skeleton (needs matplotlib).")
+def convert(source, target, report, preview, verbose, quiet, progress, output_format, **settings):
+    """Convert IN.obj into the H-Anim humanoid OUT.x3d, checked before it is written.
 
-    options = Options(units=units, up=up, part_map=part_map, schema=schema, name=name, animation=animation)
+    OUT's extension picks the encoding: .x3d XML, .x3dv ClassicVRML, .wrl VRML97 with the
+    H-Anim 1.1 PROTOs, .x3dj or .json X3D JSON, .html a page that shows it in X_ITE.
+    IN - reads standard input; OUT - writes standard output (in --format, default x3d), and only
+    once the whole document is made and valid.
+    """
+    from .jobs import Extras, format_of, run_conversion
+
+    fmt = (output_format or "x3d") if target == "-" else format_of(target)
+    if target != "-" and output_format and output_format != fmt:
+        raise click.UsageError(f"--format {output_format} disagrees with OUT's extension .{fmt}")
+    if source == "-" and (sys.stdin is None or sys.stdin.isatty()):
+        raise click.UsageError("IN is - but standard input is a terminal: pipe or redirect an OBJ file into it")
+    options = _options(fmt, **settings)
     if progress is None:
         progress = not quiet and _size(source) >= PROGRESS_FROM
     progress = progress and sys.stderr.isatty()  # never into logs and pipes
     bar = _ProgressBar(source, progress)
-    result = _run(lambda: run(source, target, options, bar.stage), before_error=bar.close)
+    result = _run(lambda: run_conversion(source, target, options, fmt, Extras(report, preview), bar.stage),
+                  before_error=bar.close)
     bar.close()
     if not quiet:
         for warning in result.warnings:
             _say(f"warning: {warning}")
     if verbose:
         _describe(result, verbose)
+
+
+@main.command(epilog="""\b
+Examples:
+  poser2hanim batch library/*.obj -o out
+  poser2hanim batch library/ -o out -j 4 --format x3dv --report csv -v
+  poser2hanim batch a.obj b.obj.gz -o out --x3d-version 4.0 --preview
+""")
+@click.argument("sources", nargs=-1, required=True, metavar="IN...")
+@click.option("-o", "--output-dir", "outdir", required=True, type=click.Path(file_okay=False), metavar="OUTDIR",
+              help="Where the outputs go, as OUTDIR/<stem>.<format> (made if missing).")
+@click.option("-j", "--jobs", type=click.IntRange(1), metavar="N",
+              help="Files converted at once, each in its own process [default: one per core].")
+@conversion_options
+@click.option("--report", type=click.Choice(("json", "csv")),
+              help="Also write each file's joint report as OUTDIR/<stem>.joints.json or .csv.")
+@click.option("--preview", is_flag=True, help="Also draw each file as OUTDIR/<stem>.png (needs matplotlib).")
+def batch(sources, outdir, jobs, report, preview, verbose, quiet, progress, output_format, **settings):
+    """Convert many OBJ files (a folder: its OBJ files) into OUTDIR, in parallel, past bad files.
+
+    Ends with a summary: how many were converted and how many failed, each failure as
+    FILE:LINE: message. Exits 1 if any failed. Two inputs with one stem (a/body.obj,
+    b/body.obj): the first is converted, the later ones fail; nothing is overwritten.
+    """
+    from .batch import input_files, plan, prepare_output_dir, run_batch
+
+    if "-" in sources:
+        raise click.UsageError("batch reads files, not standard input: use `poser2hanim - OUT` for that")
+    fmt = output_format or "x3d"
+    options = _options(fmt, **settings)
+    if preview:
+        from .preview import require_matplotlib
+
+        _run(require_matplotlib)
+    _run(lambda: prepare_output_dir(outdir))
+    tasks = plan(input_files(sources), outdir, fmt, report, preview)
+    bar = _FilesBar(len(tasks), (not quiet if progress is None else progress) and sys.stderr.isatty())
+
+    def done(outcome):
+        if not quiet:
+            bar.say([f"warning: {outcome.source}: {warning}" for warning in outcome.warnings])
+        if verbose and outcome.ok:
+            bar.say([f"{outcome.source} -> {outcome.target} ({outcome.seconds:.1f} s, process {outcome.process}, {outcome.threads} threads)"])
+        bar.advance()
+
+    summary = _run(lambda: run_batch(tasks, options, jobs, done))
+    bar.close()
+    for outcome in summary.failed:
+        _error(outcome.error)
+    if not quiet or summary.failed:
+        jobs_text = f", {summary.jobs} at a time" if verbose else ""
+        _say(f"{len(summary.converted)} converted, {len(summary.failed)} failed{jobs_text}")
+    sys.exit(1 if summary.failed else 0)
+
+
+@main.command(epilog="""\b
+Examples:
+  poser2hanim inspect figure.obj
+  poser2hanim inspect figure.obj --json | jq '.parts[] | select(.seam.welded | not) | .part'
+  poser2hanim inspect - --units cm < figure.obj
+""")
+@click.argument("source", metavar="IN.obj")
+@_UNITS
+@_UP
+@_MAP
+@_X3D_VERSION
+@click.option("--json", "as_json", is_flag=True, help="Print JSON (stable keys) instead of text.")
+def inspect(source, units, up, part_map, x3d_version, as_json):
+    """Show what a conversion would find: parts and their H-Anim joints, unknown groups, units and
+    height, the level of articulation (LOA), which seams are welded, and the warnings."""
+    from .inspection import format_text, inspect_figure
+    from .pipeline import Options
+
+    if source == "-" and (sys.stdin is None or sys.stdin.isatty()):
+        raise click.UsageError("IN is - but standard input is a terminal: pipe or redirect an OBJ file into it")
+    options = Options(units=units, up=up, part_map=part_map, x3d_version=x3d_version)
+    facts = _run(lambda: inspect_figure(source, options))
+    click.echo(json.dumps(facts, indent=2) if as_json else format_text(facts), nl=as_json)
 
 
 @main.command(epilog="""\b
@@ -143,6 +306,74 @@ def pose(source, target, angles, up, part_map):
     _run(lambda: pose_file(source, target, angles, up, part_map))
 
 
+@main.group(epilog="""\b
+Examples:
+  poser2hanim schema fetch
+  poser2hanim schema fetch --from https://mirror.example.org/x3d/
+  poser2hanim schema path
+""")
+def schema():
+    """The official X3D XML Schemas: fetch them into the cache, where convert and validate find
+    them from then on, or show where they are."""
+
+
+@schema.command("fetch", epilog="""\b
+Examples:
+  poser2hanim schema fetch
+  poser2hanim schema fetch --from file:///opt/x3d-schemas/
+""")
+@click.option("--from", "base_url", metavar="URL", default="https://www.web3d.org/specifications/", show_default=True,
+              help="Where x3d-3.3.xsd and x3d-4.0.xsd are, with the files they include.")
+@click.option("-v", "--verbose", is_flag=True, help="Name each file as it is downloaded.")
+@click.option("-q", "--quiet", is_flag=True, help="Print errors only.")
+def schema_fetch(base_url, verbose, quiet):
+    """Download x3d-3.3.xsd, x3d-4.0.xsd and every file they include or import into the cache.
+
+    The cache is replaced only by a whole set that compiles: a failed download leaves it as it was.
+    """
+    from .fetch_schemas import fetch_schemas
+    from .validate import cache_dir
+
+    names = _run(lambda: fetch_schemas(base_url, say=_say if verbose else lambda message: None))
+    if not quiet:
+        _say(f"{len(names)} files in {cache_dir()}")
+
+
+@schema.command("path", epilog="""\b
+Examples:
+  poser2hanim schema path
+  ls "$(poser2hanim schema path | head -1)"
+""")
+def schema_path():
+    """Print the cache folder, then whether each schema is there and which file validation uses."""
+    from .fetch_schemas import schema_status
+
+    status = schema_status()
+    click.echo(status["folder"])
+    for name, present in status["present"].items():
+        used = status["in_use"][name]
+        click.echo(f"{name}: {'present' if present else 'missing'}; validation uses {used or 'no X3D schema'}")
+    if status["from"]:
+        click.echo(f"fetched {status['fetched']} from {status['from']}")
+
+
+@main.command(epilog=f"""\b
+Examples:
+  eval "$(poser2hanim completion bash)"        # in ~/.bashrc
+  eval "$(poser2hanim completion zsh)"         # in ~/.zshrc
+  poser2hanim completion fish > ~/.config/fish/completions/poser2hanim.fish
+\b
+The scripts ask poser2hanim itself, through ${COMPLETE_VAR}:
+{COMPLETE_VAR}=bash_source poser2hanim prints the bash script too.
+""")
+@click.argument("shell", type=click.Choice(("bash", "zsh", "fish")))
+def completion(shell):
+    """Print the script that completes poser2hanim's commands, options and file names in SHELL."""
+    from click.shell_completion import get_completion_class
+
+    click.echo(get_completion_class(shell)(main, {}, PROG, COMPLETE_VAR).source(), nl=False)
+
+
 def _size(path: str) -> int:
     try:
         return os.path.getsize(path)
@@ -179,19 +410,45 @@ class _ProgressBar:
             self._bar = None
 
 
+class _FilesBar:
+    """A progress bar over a batch's files when active; messages wait for it to finish, so that
+    they do not break its line."""
+
+    def __init__(self, files: int, active: bool):
+        self._bar = click.progressbar(length=files, label="converting", file=sys.stderr) if active and files else None
+        self._held: list[str] = []
+
+    def say(self, messages: list[str]) -> None:
+        if self._bar is None:
+            for message in messages:
+                _say(message)
+        else:
+            self._held += messages
+
+    def advance(self) -> None:
+        if self._bar is not None:
+            self._bar.update(1)
+
+    def close(self) -> None:
+        if self._bar is not None:
+            self._bar.render_finish()
+            self._bar = None
+        for message in self._held:
+            _say(message)
+        self._held = []
+
+
 def _run(action, exit_on_error: bool = True, before_error=lambda: None):
+    from .jobs import one_line
+
     try:
         return action()
-    except ConversionError as e:
-        message = str(e)
-    except MemoryError:
-        message = "out of memory"
-    except OSError as e:
-        message = f"{e.filename or ''}: {e.strerror}" if e.filename else str(e)
+    except (ConversionError, MemoryError, OSError) as e:
+        message = one_line(e)
     except Exception as e:  # a bug: still one line, with the traceback on request
         if os.environ.get("POSER2HANIM_DEBUG"):
             raise
-        message = f"internal error: {type(e).__name__}: {e} (set POSER2HANIM_DEBUG=1 for details)"
+        message = one_line(e)
     before_error()
     _error(message)
     if exit_on_error:
@@ -208,11 +465,21 @@ def _say(message: str) -> None:
 
 
 def _describe(result, verbose: int) -> None:
+    import numpy as np
+
     figure, humanoid = result.figure, result.humanoid
     units = figure.units
     how = "detected" if units.detected else "given"
     _say(f"units: {units.name} ({how}), height {units.height_in_units:g} {units.name} = {figure.height:.3f} m")
-    _say(f"parts: {len(figure.parts)}, joints: {len(humanoid.joints)}, sites: {len(humanoid.sites)}")
+    placement = result.skeleton.placement
+    turn = np.degrees(np.arctan2(placement[0, 2], placement[0, 0]))
+    _say(f"placed: turned {turn:.0f} degrees about +Y to face +Z, origin on the ground between the feet")
+    _say(f"parts: {len(figure.parts)}, joints: {len(humanoid.joints)}, sites: {len(humanoid.sites)}, "
+         f"H-Anim {humanoid.version}, LOA {humanoid.loa}")
+    if humanoid.skin is not None:
+        counts = np.bincount(np.concatenate([i for i, _ in humanoid.skin.weights.values()]),
+                             minlength=len(humanoid.skin.geometry.points))
+        _say(f"skin: {len(counts)} vertices, {int((counts > 1).sum())} weighed by 2-{counts.max()} joints")
     if result.motion is not None:
         motion = result.motion
         moving = ", ".join(i.joint for i in motion.interpolators)

@@ -5,6 +5,10 @@ S = {p in C : |p p'| < r for some p' in F} | {p in F : |p p'| < r for some p' in
 r starts at r0 (a fraction of the figure's height) and doubles until S is not
 empty.  The centre is the mean of S.  Nearest-neighbour queries use one
 KD-tree per part.
+
+Where the paper leaves room, the choices aim at joints that stay put when the figure is
+posed (boundary_set): welded seams give S exactly, rims narrow it, r0 comes from the surface
+area rather than the height the posture gives, and r grows until S has a few points.
 """
 
 from __future__ import annotations
@@ -18,11 +22,16 @@ from scipy.spatial import cKDTree
 
 from .model import Figure, Joint, Site, Skeleton
 
-R0_FRACTION = 0.01  # r0 as a fraction of the figure's height
+R0_FRACTION = 0.01  # r0 as a fraction of the figure's height (standing_height)
+HEIGHT_PER_ROOT_AREA = 1.15  # a standing figure's height over the square root of its surface area
 MIN_POINTS = 6  # fewer boundary points than this cannot show a seam's shape
 GOOD_POINTS = 12  # a boundary set this large is fully trusted
+# r doubles until S holds this many distinct points, where the literal method stops at the first
+# point: on a coarse mesh a handful of points makes the centre jump as the posture changes
+ENOUGH_POINTS = 10
 EDGES_PER_R0 = 2.0  # r0 is at most this many of the child's median edge lengths
 MAX_CELL_REACH = 2  # beyond this many cells around, growing the filled cells costs more than it saves
+WELD_TOLERANCE = 1e-6  # vertices of two parts this fraction of r0 apart are one welded vertex
 FAR_APART_FRACTION = 0.08  # beyond this r the parts hardly touch: say so
 
 
@@ -65,7 +74,7 @@ def _cell_keys(points: np.ndarray, cell: float, origin: np.ndarray) -> np.ndarra
 
 def extract_joints(figure: Figure, r0_fraction: float = R0_FRACTION) -> Skeleton:
     """Find each part's joint centre and each limb's end point."""
-    height = figure.height
+    height = standing_height(figure)
     clouds = _Clouds(figure, r0_fraction * height)
     warnings: list[str] = []
     joints: dict[str, Joint] = {}
@@ -105,6 +114,43 @@ class _Clouds(dict):
         self[name] = cloud
         return cloud
 
+    @functools.lru_cache(maxsize=None)
+    def rim(self, name: str) -> _PartCloud | None:
+        """The part's vertices on edges that only one of its faces uses (None for a closed part)."""
+        points = self.figure.mesh.vertices[rim_vertices(self.figure, self.figure.parts[name])]
+        return _PartCloud.of(points, self.cell, self.origin) if len(points) else None
+
+    __hash__ = object.__hash__
+
+
+def rim_vertices(figure: Figure, part) -> np.ndarray:
+    """The vertices of the part's open edges: edges that exactly one of its faces uses."""
+    mesh = figure.mesh
+    corners, sizes = mesh.corners(part.faces)
+    here = mesh.corner_vertex[corners].astype(np.int64)
+    after = np.roll(here, -1)
+    ends = np.cumsum(sizes)
+    after[ends - 1] = here[ends - sizes]  # each face's last corner joins its first
+    edges = np.sort(np.c_[here, after], axis=1)
+    keys, counts = np.unique(edges[:, 0] * len(mesh.vertices) + edges[:, 1], return_counts=True)
+    single = keys[counts == 1]
+    return np.unique(np.r_[single // len(mesh.vertices), single % len(mesh.vertices)])
+
+
+def standing_height(figure: Figure, most: int = 200_000) -> float:
+    """The figure's height judged from its surface area, which posing does not change: a figure
+    sitting or with raised arms gets the r0 it would get standing (from up to ``most`` faces)."""
+    mesh = figure.mesh
+    step = max(1, mesh.face_count // most)
+    corners, sizes = mesh.corners(np.arange(0, mesh.face_count, step))
+    if not len(sizes):
+        return figure.height
+    first = np.repeat(np.cumsum(sizes) - sizes, sizes - 2)
+    fan = np.arange(len(first)) - np.repeat(np.cumsum(sizes - 2) - (sizes - 2), sizes - 2)
+    a, b, c = (mesh.vertices[mesh.corner_vertex[corners[first + k]]] for k in (0, fan + 1, fan + 2))
+    area = 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1).sum() * step
+    return HEIGHT_PER_ROOT_AREA * float(np.sqrt(area)) if area > 0 else figure.height
+
 
 def median_edge(figure: Figure, part, most: int = 4096) -> float:
     """The median edge length of a part's faces (of up to ``most`` of them, evenly spread)."""
@@ -118,14 +164,39 @@ def median_edge(figure: Figure, part, most: int = 4096) -> float:
     return float(np.median(lengths)) if len(lengths) else np.inf
 
 
-def boundary_set(child: _PartCloud, parent: _PartCloud, r0: float) -> tuple[np.ndarray, float]:
-    """The points of S, for the smallest r = r0 * 2^k that makes S non-empty, and that r."""
+def boundary_set(child: _PartCloud, parent: _PartCloud, r0: float, child_rim: _PartCloud | None = None,
+                 parent_rim: _PartCloud | None = None) -> tuple[np.ndarray, float]:
+    """The points of S, for the smallest r = r0 * 2^k that makes S non-empty, and that r.
+
+    Where the seam can be told by the mesh alone, S keeps to it, so that posing a figure cannot
+    change its joints: a welded seam's S is the vertices both parts share (the limit of S as r
+    shrinks), and otherwise S takes only vertices on the rims of the parts (edges that one face
+    of the part alone uses), which is where one part is cut from the other.  A limb posed into
+    the body (a thigh raised against the belly) then adds no contacts to S.  Only when neither
+    finds a seam does S take any vertex within r.
+    """
+    shared = _distinct_rows(_near(child, parent, r0 * WELD_TOLERANCE))
+    if len(shared) >= MIN_POINTS:
+        return shared, r0
+    if child_rim is not None and parent_rim is not None:
+        points, r = _growing(lambda r: np.r_[_near(child_rim, parent, r), _near(parent_rim, child, r)], r0,
+                             FAR_APART_FRACTION / R0_FRACTION * r0, stop_empty=True)
+        if len(points) >= MIN_POINTS:
+            return points, r
+    return _growing(lambda r: np.r_[_near(child, parent, r), _near(parent, child, r)], r0,
+                    FAR_APART_FRACTION / R0_FRACTION * r0, ENOUGH_POINTS)
+
+
+def _growing(find, r0: float, largest: float = np.inf, enough: int = 1,
+             stop_empty: bool = False) -> tuple[np.ndarray, float]:
+    """find(r) for r = r0, 2 r0, 4 r0 ... until it finds enough points; past largest, any point
+    will do, and with stop_empty none either."""
     r = r0
     while True:
-        points = np.r_[_near(child, parent, r), _near(parent, child, r)]
-        if len(points):
-            # a welded seam vertex is in both parts, and an unwelded one has a twin: count each place once
-            return _distinct_rows(points), r
+        # a welded seam vertex is in both parts, and an unwelded one has a twin: count each place once
+        points = _distinct_rows(find(r))
+        if len(points) >= enough or (r > largest and (len(points) or stop_empty)):
+            return points, r
         r *= 2
 
 
@@ -153,10 +224,10 @@ def _distinct_rows(points: np.ndarray) -> np.ndarray:
 
 
 def _boundary_joint(clouds: _Clouds, child: str, parent: str, name: str, r0: float) -> Joint:
-    points, r = boundary_set(clouds[child], clouds[parent], r0)
+    points, r = boundary_set(clouds[child], clouds[parent], r0, clouds.rim(child), clouds.rim(parent))
     shape, confidence = judge_boundary(points, r, r0)
     return Joint(part=child, name=name, centre=points.mean(axis=0), radius=r, boundary_size=len(points),
-                 method="boundary", shape=shape, confidence=confidence)
+                 method="boundary", shape=shape, confidence=confidence, boundary=points)
 
 
 def judge_boundary(points: np.ndarray, r: float, r0: float) -> tuple[str, float]:

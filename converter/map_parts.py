@@ -125,7 +125,7 @@ def _hierarchy_order(mapping: PartMap) -> list[str]:
 def _name_groups(mesh: Mesh, mapping: PartMap, names: list[str], warnings: list[str]) -> np.ndarray:
     """The part code of each group (an index into names), or -1; only the first figure of a file."""
     code = {name: i for i, name in enumerate(names)}
-    named = [_group_part(tokens, mapping) for tokens in mesh.group_names]
+    named = [group_part(tokens, mapping) for tokens in mesh.group_names]
     figures = sorted({figure for _, figure in named if figure is not None})
     if len(figures) > 1:
         warnings.append(f"the file holds figures {', '.join(map(str, figures))}; converting figure {figures[0]} only")
@@ -135,7 +135,8 @@ def _name_groups(mesh: Mesh, mapping: PartMap, names: list[str], warnings: list[
     )
 
 
-def _group_part(tokens: tuple[str, ...], mapping: PartMap) -> tuple[str | None, int | None]:
+def group_part(tokens: tuple[str, ...], mapping: PartMap) -> tuple[str | None, int | None]:
+    """The part a group's names map to, and its figure number (the `:N` suffix), or (None, None)."""
     for token in tokens:
         match = _FIGURE_SUFFIX.match(token)
         name, figure = (match.group(1), int(match.group(2))) if match else (token, None)

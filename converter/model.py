@@ -104,6 +104,7 @@ class Joint:
     method: str
     shape: str = "ring"
     confidence: float = 1.0
+    boundary: np.ndarray | None = None  # the points of S: where the part meets its parent
 
 
 @dataclass
@@ -115,10 +116,18 @@ class Site:
 
 @dataclass
 class Skeleton:
+    """Joint centres (by part), the root, and the end sites; after rest_pose, also the posture the
+    figure was modelled in (H-Anim joint -> its segment's rotation from rest, humanoid frame) and
+    the rigid placement (4x4) that turned and moved the input into the humanoid's frame."""
+
     root: np.ndarray
     joints: dict[str, Joint]
     sites: list[Site]
     warnings: list[str] = field(default_factory=list)
+    posture: dict[str, np.ndarray] = field(default_factory=dict)
+    posture_shift: np.ndarray = field(default_factory=lambda: np.zeros(3))  # moves the posture onto the ground
+    posture_bounds: np.ndarray | None = None  # the box (2 x 3) of the figure shown in its posture
+    placement: np.ndarray = field(default_factory=lambda: np.eye(4))
 
 
 @dataclass
@@ -148,6 +157,8 @@ class HumanoidJoint:
     parent: str | None
     segment: Segment | None
     children: list[str] = field(default_factory=list)
+    rotation: np.ndarray | None = None  # the initial rotation (3x3) about the centre, from the parent's frame
+    translation: np.ndarray | None = None  # the initial translation, in the parent's frame
 
 
 @dataclass
@@ -160,6 +171,9 @@ class Humanoid:
     joints: list[HumanoidJoint]
     bounds: np.ndarray
     warnings: list[str] = field(default_factory=list)
+    loa: int = -1  # H-Anim level of articulation: every joint of this LOA and the ones below is present
+    skin: Skin | None = None  # when set, the output carries this skin and segments without geometry
+    view_bounds: np.ndarray | None = None  # the box the viewpoints frame: the rest pose and the posture
 
     def joint(self, name: str) -> HumanoidJoint:
         return next(j for j in self.joints if j.name == name)
@@ -171,6 +185,15 @@ class Humanoid:
     @property
     def sites(self) -> list[Site]:
         return [s for seg in self.segments for s in seg.sites]
+
+
+@dataclass
+class Skin:
+    """One mesh over the whole body, in the humanoid's frame, and how much each joint moves
+    each of its vertices: joint -> (vertex indices, weights); a vertex's weights sum to 1."""
+
+    geometry: Geometry
+    weights: dict[str, tuple[np.ndarray, np.ndarray]]
 
 
 @dataclass

@@ -19,6 +19,7 @@ from .errors import ConversionError
 from .extract_joints import extract_joints
 from .map_parts import map_parts, part_map
 from .model import Figure, Humanoid, Motion, Skeleton
+from .rest_pose import place
 from .units import to_metres
 from .validate import Report, load_schema, schema_file, validate
 from .write_x3d import ELEMENTS, X3D_VERSIONS, write_x3d
@@ -36,6 +37,7 @@ class Options:
     skin: str = "segments"  # segments: a rigid mesh per segment; skinned: one skin weighted to the joints
     smooth_weights: bool = False  # with skinned, blend the weights across the seams
     xite_url: str | None = None  # the X_ITE script an .html page loads (default: its public CDN)
+    rest_pose: str = "as-is"  # as-is, hanim (H-Anim's default position) or tpose (arms out level)
 
 
 @dataclass
@@ -52,7 +54,7 @@ class Result:
 
 
 # The stages in order, with their rough share of a big conversion's time in percent (bench/perf.py)
-STAGES = {"read": 34, "map": 3, "joints": 15, "build": 6, "animate": 6, "write": 20, "validate": 6, "save": 10}
+STAGES = {"read": 34, "map": 3, "joints": 15, "rest": 2, "build": 6, "animate": 6, "write": 20, "validate": 6, "save": 10}
 
 
 class _Clock:
@@ -116,6 +118,8 @@ def build(source: str | Path, options: Options, clock: _Clock | None = None) -> 
     figure = to_metres(figure, options.units, options.up)
     clock.start("joints")
     skeleton = extract_joints(figure)
+    clock.start("rest")
+    figure, skeleton = place(figure, skeleton, options.rest_pose)
     clock.start("build")
     units = figure.units
     info = [
@@ -123,7 +127,8 @@ def build(source: str | Path, options: Options, clock: _Clock | None = None) -> 
         f"source={Path(source).name}",
         f"sourceUnits={units.name}" + (" (detected)" if units.detected else ""),
     ]
-    humanoid = build_humanoid(figure, skeleton, options.name or humanoid_name(str(source)), info)
+    humanoid = build_humanoid(figure, skeleton, options.name or humanoid_name(str(source)), info,
+                              options.skin, options.smooth_weights)
     warnings = list(humanoid.warnings)
     animation = options.animation
     if animation == "salute" and not can_salute(humanoid):

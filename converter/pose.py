@@ -3,8 +3,7 @@
 Angles come as a JSON object from joint (H-Anim or Poser part name) to a rotation:
 ``[alpha, beta, gamma]`` or ``{"euler": [alpha, beta, gamma]}`` in degrees about the joint's own
 axes (R = Rot(z, gamma) Rot(y, beta) Rot(x, alpha)), or ``{"axis_angle": [x, y, z, radians]}``
-in the humanoid's frame.  A vertex that several parts share (a welded seam) follows the part
-furthest down the hierarchy, so every child segment moves exactly rigidly.
+in the humanoid's frame.  The mesh moves as rigid.move_mesh moves it.
 """
 
 from __future__ import annotations
@@ -22,6 +21,7 @@ from .formats import obj
 from .kinematics import Body
 from .map_parts import map_parts, part_map
 from .model import Figure, Mesh, Skeleton
+from .rigid import move_mesh
 from .units import from_y_up, to_metres
 
 
@@ -39,35 +39,7 @@ def joint_rotations(figure: Figure, body: Body, angles: dict, source: str = "") 
 def pose_mesh(figure: Figure, skeleton: Skeleton, rotations: np.ndarray) -> Mesh:
     """The figure's mesh with every joint turned by its rotation about its centre."""
     body = Body.from_humanoid(build_humanoid(figure, skeleton))
-    motions = body.transforms_from_rotations(rotations)
-    depth = _depths(body)
-    mesh = figure.mesh
-    face_joint = np.empty(mesh.face_count, dtype=np.int64)
-    for part in figure.parts.values():
-        face_joint[part.faces] = body.index[part.joint]
-    corner_joint = np.repeat(face_joint, mesh.face_sizes())
-    vertex_joint = _deepest_owner(mesh.corner_vertex, corner_joint, depth, len(mesh.vertices))
-    vertices = np.einsum("nij,nj->ni", motions[vertex_joint, :3, :3], mesh.vertices) + motions[vertex_joint, :3, 3]
-    normals = mesh.normals
-    if normals is not None and mesh.corner_normal is not None:
-        used = mesh.corner_normal >= 0
-        normal_joint = _deepest_owner(mesh.corner_normal[used], corner_joint[used], depth, len(normals))
-        normals = np.einsum("nij,nj->ni", motions[normal_joint, :3, :3], normals)
-    return dataclasses.replace(mesh, vertices=vertices, normals=normals)
-
-
-def _depths(body: Body) -> np.ndarray:
-    depth = np.zeros(body.size, dtype=np.int64)
-    for i in range(body.size):
-        depth[i] = depth[body.parent[i]] + 1 if body.parent[i] >= 0 else 0
-    return depth
-
-
-def _deepest_owner(items: np.ndarray, item_joint: np.ndarray, depth: np.ndarray, count: int) -> np.ndarray:
-    """For each item (vertex or normal), the deepest joint among the corners that use it."""
-    key = np.full(count, -1, dtype=np.int64)
-    np.maximum.at(key, items, depth[item_joint] * len(depth) + item_joint)
-    return np.where(key >= 0, key % len(depth), 0)
+    return move_mesh(figure, body, body.transforms_from_rotations(rotations))
 
 
 def pose_file(source: str | Path, target: str | Path, angles_path: str | Path, up: str = "y",

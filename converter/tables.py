@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import csv
 import functools
+import re
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -118,6 +119,34 @@ def poser_parts(version: str) -> dict[str, PartDef]:
 
 
 @functools.lru_cache(maxsize=None)
+def hanim_1_equivalents() -> dict[str, str]:
+    """HAnim 2.0 joint name -> the H-Anim 1.0 joint it corresponds to, where the names differ."""
+    rows = read_table("hanim-1.0-joints.tsv")
+    return {row["hanim2_name"]: row["name"] for row in rows if row["hanim2_name"] and row["hanim2_name"] != row["name"]}
+
+
+@dataclass(frozen=True)
+class RestDirection:
+    """A row of rest-poses.tsv: a direction of the rest pose, per pose (hanim, tpose)."""
+
+    kind: str  # bone: joint -> toward; across: from -> to, turning their common parent's segment
+    joint: str
+    start: str
+    toward: str
+    direction: dict[str, tuple[float, float, float]]
+    hinge: dict[str, tuple[float, float, float] | None]
+
+
+@functools.lru_cache(maxsize=None)
+def rest_directions() -> list[RestDirection]:
+    vector = lambda text: tuple(float(v) for v in text.split()) if text.strip() else None  # noqa: E731
+    return [RestDirection(row["kind"], row["joint"], row["from"], row["toward"],
+                          {pose: vector(row[pose]) for pose in ("hanim", "tpose")},
+                          {pose: vector(row[f"hinge_{pose}"]) for pose in ("hanim", "tpose")})
+            for row in read_table("rest-poses.tsv")]
+
+
+@functools.lru_cache(maxsize=None)
 def poser_aliases() -> dict[str, str]:
     return {row["alias"]: row["part"] for row in read_table("poser-aliases.tsv")}
 
@@ -125,7 +154,51 @@ def poser_aliases() -> dict[str, str]:
 @functools.lru_cache(maxsize=None)
 def x3d_fields() -> dict[str, dict[str, str]]:
     """Node type -> field name -> access type (initializeOnly, inputOnly, outputOnly, inputOutput)."""
-    fields: dict[str, dict[str, str]] = {}
+    # statements' attributes have no access: they are not fields a ROUTE can reach
+    nodes = {node: {name: f.access for name, f in fields.items() if f.access}
+             for node, fields in x3d_field_types().items()}
+    return {node: fields for node, fields in nodes.items() if fields}
+
+
+@dataclass(frozen=True)
+class FieldDef:
+    """A row of x3d-fields.tsv: a field of an X3D node, or an attribute of a statement (no access)."""
+
+    node: str
+    name: str
+    access: str
+    type: str
+    vrml97: str | None  # the field's name in VRML97 or H-Anim 1.1; None where VRML97 has no such field
+
+
+@functools.lru_cache(maxsize=None)
+def x3d_field_types() -> dict[str, dict[str, FieldDef]]:
+    """Node or statement -> field name -> its X3D type, access and VRML97 name."""
+    fields: dict[str, dict[str, FieldDef]] = {}
     for row in read_table("x3d-fields.tsv"):
-        fields.setdefault(row["node"], {})[row["field"]] = row["access"]
+        fields.setdefault(row["node"], {})[row["field"]] = FieldDef(
+            row["node"], row["field"], row["access"] or "", row["type"], row.get("vrml97") or None)
     return fields
+
+
+@dataclass(frozen=True)
+class NodeDef:
+    """A row of x3d-nodes.tsv."""
+
+    name: str
+    container: str  # the containerField of an element that names none
+    vrml97: str | None  # the node's name in VRML97 or H-Anim 1.1; None where VRML97 has no such node
+
+
+@functools.lru_cache(maxsize=None)
+def x3d_nodes() -> dict[str, NodeDef]:
+    return {row["node"]: NodeDef(row["node"], row["containerField"], row.get("vrml97") or None)
+            for row in read_table("x3d-nodes.tsv")}
+
+
+@functools.lru_cache(maxsize=None)
+def hanim_protos() -> dict[str, str]:
+    """The H-Anim 1.1 PROTO declarations of hanim-1.1-protos.wrl, by node name, each as VRML97 text."""
+    text = (schemas_dir() / "hanim-1.1-protos.wrl").read_text(encoding="utf-8")
+    blocks = re.split(r"^(?=PROTO )", text, flags=re.MULTILINE)[1:]
+    return {block.split(None, 2)[1]: block.strip() + "\n" for block in blocks}

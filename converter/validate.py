@@ -17,7 +17,7 @@ from lxml import etree
 
 from . import tables
 from .errors import ConversionError
-from .model import Humanoid
+from .model import Geometry, Humanoid, Skin
 
 SCHEMA_ENV = "POSER2HANIM_SCHEMA_DIR"
 BOUNDS_MARGIN = 0.05  # joints may lie this fraction of the figure's size outside its geometry
@@ -171,12 +171,15 @@ def check_arrays(root: etree._Element) -> list[Problem]:
     """Every IndexedFaceSet's arrays: numbers all through, whole items, indices in range,
     index lists that match the coordinate index face for face."""
     problems = []
+    defined = {e.get("DEF"): e for e in root.iter() if isinstance(e.tag, str) and e.get("DEF")}
     for faces in root.iter("IndexedFaceSet"):
         line = _line(faces)
         counts = {}
         for node, field in (("Coordinate", "point"), ("Normal", "vector"), ("TextureCoordinate", "point")):
             child = faces.find(node)
-            if child is None or child.get("USE"):
+            if child is not None and child.get("USE"):
+                child = defined.get(child.get("USE"))  # _check_defs reports a USE of nothing
+            if child is None or child.tag != node:
                 continue
             values = _numbers(child.get(field, ""))
             size = ARRAYS[node, field]
@@ -201,26 +204,55 @@ def check_arrays(root: etree._Element) -> list[Problem]:
 
 
 def check_geometry(humanoid: Humanoid) -> list[Problem]:
-    """check_arrays for the humanoid's own arrays, before they are written."""
+    """check_arrays for the humanoid's own arrays, before they are written, and its skin's weights."""
     problems = []
     for segment in humanoid.segments:
-        geometry = segment.geometry
-        if geometry is None:
+        if segment.geometry is not None:
+            problems += _check_mesh(segment.geometry, f"segment {segment.name}: ")
+    if humanoid.skin is not None:
+        problems += _check_mesh(humanoid.skin.geometry, "skin: ") + _check_weights(humanoid.skin)
+    return problems
+
+
+WEIGHT_TOLERANCE = 1e-4  # the written weights keep 6 decimals
+MAX_INFLUENCES = 4
+
+
+def _check_weights(skin: Skin) -> list[Problem]:
+    """Every skin vertex weighed by one to four joints, its weights positive and summing to 1."""
+    count = len(skin.geometry.points)
+    totals, influences = np.zeros(count), np.zeros(count, dtype=np.int64)
+    for joint, (indices, weights) in skin.weights.items():
+        if len(indices) != len(weights) or (len(indices) and (indices.min() < 0 or indices.max() >= count)):
+            return [Problem(f"joint {joint}: skinCoordIndex reaches outside the {count} skin points, "
+                            "or skinCoordWeight differs in length")]
+        if not (np.isfinite(weights).all() and (weights > 0).all()):
+            return [Problem(f"joint {joint}: skinCoordWeight holds weights that are not positive numbers")]
+        np.add.at(totals, indices, weights)
+        np.add.at(influences, indices, 1)
+    problems = []
+    if (np.abs(totals - 1) > WEIGHT_TOLERANCE).any():
+        problems.append(Problem(f"skin: {int((np.abs(totals - 1) > WEIGHT_TOLERANCE).sum())} vertices' weights do not sum to 1"))
+    if influences.max(initial=0) > MAX_INFLUENCES:
+        problems.append(Problem(f"skin: a vertex is weighed by {influences.max()} joints, more than {MAX_INFLUENCES}"))
+    return problems
+
+
+def _check_mesh(geometry: Geometry, where: str) -> list[Problem]:
+    problems = []
+    for name, values, size in (("points", geometry.points, 3), ("normals", geometry.normals, 3),
+                               ("texture coordinates", geometry.texcoords, 2)):
+        if values is not None and (values.ndim != 2 or values.shape[1] != size or not np.isfinite(values).all()):
+            problems.append(Problem(where + f"{name} are not finite {size}-vectors"))
+    problems += [Problem(where + p.message) for p in _check_index(geometry.coord_index, len(geometry.points), "coordIndex", None)]
+    for field, index, values in (("normalIndex", geometry.normal_index, geometry.normals),
+                                 ("texCoordIndex", geometry.texcoord_index, geometry.texcoords)):
+        if index is None:
             continue
-        where = f"segment {segment.name}: "
-        for name, values, size in (("points", geometry.points, 3), ("normals", geometry.normals, 3),
-                                   ("texture coordinates", geometry.texcoords, 2)):
-            if values is not None and (values.ndim != 2 or values.shape[1] != size or not np.isfinite(values).all()):
-                problems.append(Problem(where + f"{name} are not finite {size}-vectors"))
-        problems += [Problem(where + p.message) for p in _check_index(geometry.coord_index, len(geometry.points), "coordIndex", None)]
-        for field, index, values in (("normalIndex", geometry.normal_index, geometry.normals),
-                                     ("texCoordIndex", geometry.texcoord_index, geometry.texcoords)):
-            if index is None:
-                continue
-            if len(index) != len(geometry.coord_index) or not np.array_equal(index < 0, geometry.coord_index < 0):
-                problems.append(Problem(where + f"{field} does not match coordIndex face for face"))
-            else:
-                problems += [Problem(where + p.message) for p in _check_index(index, len(values), field, None)]
+        if len(index) != len(geometry.coord_index) or not np.array_equal(index < 0, geometry.coord_index < 0):
+            problems.append(Problem(where + f"{field} does not match coordIndex face for face"))
+        else:
+            problems += [Problem(where + p.message) for p in _check_index(index, len(values), field, None)]
     return problems
 
 
@@ -284,6 +316,29 @@ def _check_humanoid(humanoid: etree._Element, bounds: np.ndarray | None) -> list
     problems += _check_hierarchy(humanoid, defined["HAnimJoint"], standard)
     problems += _check_use_lists(humanoid, defined)
     problems += _check_centres(humanoid, defined["HAnimJoint"], bounds)
+    problems += _check_skin(humanoid, defined["HAnimJoint"])
+    return problems
+
+
+def _check_skin(humanoid: etree._Element, joints: list) -> list[Problem]:
+    """Each joint's skinCoordIndex lies within the skinCoord points, one skinCoordWeight per index."""
+    weighted = [j for j in joints if j.get("skinCoordIndex") is not None or j.get("skinCoordWeight") is not None]
+    if not weighted:
+        return []
+    coordinate = next((e for e in humanoid.iterchildren() if e.get("containerField") == "skinCoord"), None)
+    if coordinate is not None and coordinate.get("USE"):
+        coordinate = next((e for e in humanoid.getroottree().iter(coordinate.tag) if e.get("DEF") == coordinate.get("USE")), None)
+    points = _numbers(coordinate.get("point", "")) if coordinate is not None else None
+    if points is None:
+        return [Problem("joints carry skinCoordIndex but the humanoid has no skinCoord points", _line(humanoid))]
+    problems = []
+    for joint in weighted:
+        index, weights = _indices(joint.get("skinCoordIndex", "")), _numbers(joint.get("skinCoordWeight", ""))
+        name = joint.get("name")
+        if index is None or weights is None or len(index) != len(weights) or not np.isfinite(weights).all():
+            problems.append(Problem(f"joint {name}: skinCoordIndex and skinCoordWeight are not lists of equal length", _line(joint)))
+        elif len(index) and (index.min() < 0 or index.max() >= len(points) // 3):
+            problems.append(Problem(f"joint {name}: skinCoordIndex reaches outside the {len(points) // 3} skin points", _line(joint)))
     return problems
 
 

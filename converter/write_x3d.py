@@ -13,7 +13,8 @@ import numpy as np
 from lxml import etree
 
 from . import __version__
-from .model import Geometry, Humanoid, HumanoidJoint, Motion, Segment, Site
+from .kinematics import axis_angle
+from .model import Geometry, Humanoid, HumanoidJoint, Motion, Segment, Site, Skin
 from .x3d_fields import (COORDINATE_DECIMALS, NORMAL_DECIMALS, TEXCOORD_DECIMALS, mf, mf_string, number_bytes,
                          rotation, vec3)
 
@@ -34,6 +35,8 @@ X3D_VERSIONS = {
 }
 
 SKIN_COLOUR = "0.8 0.62 0.5"
+WEIGHT_DECIMALS = 6
+SKELETAL_CONFIGURATION = "BASIC"  # HAnim 2.0: the skeleton is the standard's, joint centres and frames as defined there
 FIELD_OF_VIEW = 0.785398  # the X3D default, pi / 4
 _XSI = "http://www.w3.org/2001/XMLSchema-instance"
 
@@ -55,7 +58,7 @@ def write_x3d(humanoid: Humanoid, motion: Motion | None = None, x3d_version: str
     scene.append(WorldInfo(title or humanoid.name))
     scene.append(NavigationInfo())
     scene.append(Background())
-    for viewpoint in viewpoints(humanoid.bounds):
+    for viewpoint in viewpoints(humanoid.view_bounds if humanoid.view_bounds is not None else humanoid.bounds):
         scene.append(viewpoint)
     scene.append(HAnimHumanoid(humanoid, version))
     if motion is not None:
@@ -135,12 +138,18 @@ def Viewpoint(description: str, position: np.ndarray, orientation: np.ndarray, c
 def HAnimHumanoid(humanoid: Humanoid, version: X3DVersion) -> etree._Element:
     node = etree.Element("HAnimHumanoid", DEF=_humanoid_def(humanoid), name=humanoid.name,
                          version=version.humanoid_version)
+    if version.hanim == "2.0":  # fields HAnim 2.0 added
+        node.set("loa", str(humanoid.loa))
+        node.set("skeletalConfiguration", SKELETAL_CONFIGURATION)
     if humanoid.info:
         node.set("info", mf_string(humanoid.info))
     joints = {j.name: j for j in humanoid.joints}
-    skeleton = HAnimJoint(joints, humanoid.joints[0].name, _Appearance())
+    appearance = _Appearance()
+    skeleton = HAnimJoint(joints, humanoid.joints[0].name, appearance, humanoid.skin)
     skeleton.set("containerField", "skeleton")
     node.append(skeleton)
+    if humanoid.skin is not None:
+        node.extend(skin_nodes(humanoid.skin, _humanoid_def(humanoid) + "_skin_coord", appearance))
     for joint in humanoid.joints:
         node.append(_use("HAnimJoint", joint.name, "joints"))
     for segment in humanoid.segments:
@@ -150,19 +159,29 @@ def HAnimHumanoid(humanoid: Humanoid, version: X3DVersion) -> etree._Element:
     return node
 
 
-def HAnimJoint(joints: dict[str, HumanoidJoint], name: str, appearance: "_Appearance") -> etree._Element:
+def HAnimJoint(joints: dict[str, HumanoidJoint], name: str, appearance: "_Appearance",
+               skin: Skin | None = None) -> etree._Element:
+    """The joint and its subtree; with a skin, its weights on the skin and segments without meshes."""
     joint = joints[name]
     node = etree.Element("HAnimJoint", DEF=def_name(joint.name), name=joint.name, center=vec3(joint.centre))
+    if joint.rotation is not None and not np.allclose(joint.rotation, np.eye(3), atol=1e-7):
+        node.set("rotation", rotation(axis_angle(joint.rotation)))
+    if joint.translation is not None:
+        node.set("translation", vec3(joint.translation))
+    if skin is not None and joint.name in skin.weights:
+        indices, weights = skin.weights[joint.name]
+        node.set("skinCoordIndex", number_bytes(indices, 0))
+        node.set("skinCoordWeight", number_bytes(weights, WEIGHT_DECIMALS))
     if joint.segment is not None:
-        node.append(HAnimSegment(joint.segment, appearance))
+        node.append(HAnimSegment(joint.segment, appearance, with_geometry=skin is None))
     for child in joint.children:
-        node.append(HAnimJoint(joints, child, appearance))
+        node.append(HAnimJoint(joints, child, appearance, skin))
     return node
 
 
-def HAnimSegment(segment: Segment, appearance: "_Appearance") -> etree._Element:
+def HAnimSegment(segment: Segment, appearance: "_Appearance", with_geometry: bool = True) -> etree._Element:
     node = etree.Element("HAnimSegment", DEF=def_name(segment.name), name=segment.name)
-    if segment.geometry is not None:
+    if segment.geometry is not None and with_geometry:
         node.append(Shape(segment.geometry, appearance))
     for site in segment.sites:
         node.append(HAnimSite(site))
@@ -171,6 +190,16 @@ def HAnimSegment(segment: Segment, appearance: "_Appearance") -> etree._Element:
 
 def HAnimSite(site: Site) -> etree._Element:
     return etree.Element("HAnimSite", DEF=def_name(site.name), name=site.name, translation=vec3(site.position))
+
+
+def skin_nodes(skin: Skin, coordinate_def: str, appearance: "_Appearance") -> list[etree._Element]:
+    """The skinCoord Coordinate, and the skin Shape whose geometry USEs it: the browser moves
+    those points by the joints' weights, and the Shape shows them."""
+    coordinate = etree.Element("Coordinate", DEF=coordinate_def, containerField="skinCoord")
+    coordinate.set("point", number_bytes(skin.geometry.points, COORDINATE_DECIMALS))
+    shape = Shape(skin.geometry, appearance, coordinate=etree.Element("Coordinate", USE=coordinate_def))
+    shape.set("containerField", "skin")
+    return [coordinate, shape]
 
 
 def _use(node_type: str, name: str, container: str) -> etree._Element:
@@ -202,14 +231,15 @@ class _Appearance:
         return appearance
 
 
-def Shape(geometry: Geometry, appearance: _Appearance) -> etree._Element:
+def Shape(geometry: Geometry, appearance: _Appearance, coordinate: etree._Element | None = None) -> etree._Element:
     node = etree.Element("Shape")
     node.append(appearance.node())
-    node.append(IndexedFaceSet(geometry))
+    node.append(IndexedFaceSet(geometry, coordinate))
     return node
 
 
-def IndexedFaceSet(geometry: Geometry) -> etree._Element:
+def IndexedFaceSet(geometry: Geometry, coordinate: etree._Element | None = None) -> etree._Element:
+    """The faces; their Coordinate node is made from the geometry's points unless given."""
     # Poser meshes are open at the seams and not always wound one way: draw both sides
     node = etree.Element("IndexedFaceSet", solid="false")
     # the arrays go in as ASCII bytes: lxml takes them without a round trip through str
@@ -220,7 +250,10 @@ def IndexedFaceSet(geometry: Geometry) -> etree._Element:
         node.set("creaseAngle", "1.2")
     if geometry.texcoords is not None:
         node.set("texCoordIndex", number_bytes(geometry.texcoord_index, 0))
-    etree.SubElement(node, "Coordinate").set("point", number_bytes(geometry.points, COORDINATE_DECIMALS))
+    if coordinate is None:
+        coordinate = etree.Element("Coordinate")
+        coordinate.set("point", number_bytes(geometry.points, COORDINATE_DECIMALS))
+    node.append(coordinate)
     if geometry.normals is not None:
         etree.SubElement(node, "Normal").set("vector", number_bytes(geometry.normals, NORMAL_DECIMALS))
     if geometry.texcoords is not None:

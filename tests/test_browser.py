@@ -16,6 +16,7 @@ import os
 import shutil
 import struct
 import subprocess
+import sys
 import tempfile
 from pathlib import Path
 
@@ -34,6 +35,11 @@ CHROMIUM_GL_NOTE = "[.WebGL-"
 # Castle writes this notice to every log before it opens any file (see test_castle_notice_is_not_about_the_file)
 CASTLE_STARTUP_NOTICE = "Warning: Using ApplicationConfig("
 MIN_COVERAGE = 0.02
+MIN_MOTION = 0.002  # share of the screenshot's pixels that a salute or a wave changes
+# Castle Game Engine 4.2 predates HAnim 2.0's HAnimHumanoid fields: it warns that it does not know
+# them and reads on (see test_castle_gap_is_the_hanim_2_fields_alone)
+CASTLE_HANIM_2_GAP = ('Unknown X3D field name (unhandled X3D XML attribute) "loa" in node "HAnimHumanoid"',
+                      'Unknown X3D field name (unhandled X3D XML attribute) "skeletalConfiguration" in node "HAnimHumanoid"')
 
 
 def tools_missing() -> list[str]:
@@ -72,7 +78,43 @@ def cases() -> list[tuple[str, Path, Options]]:
             found.append((name, SHARED / "models" / name / f"{name}.obj", Options()))
     found.append(("simple-still", SAMPLES / "simple.obj", Options(animation="none")))
     found.append(("posed-wave", SAMPLES / "posed.obj", Options(animation=str(animation_file()))))
+    # X3D 4.0 with HAnim 2.0, and skinned humanoids: only the skin is drawn, so motion in the
+    # pictures is the skin bending
+    found.append(("welded-4.0", SAMPLES / "welded.obj", Options(x3d_version="4.0")))
+    found.append(("simple-skinned", SAMPLES / "simple.obj", Options(skin="skinned")))
+    found.append(("welded-smooth-4.0", SAMPLES / "welded.obj",
+                  Options(skin="skinned", smooth_weights=True, x3d_version="4.0")))
+    # a figure seated by the project's poser, stood up into H-Anim's default position: the file
+    # shows it seated through its joints' initial rotations, and salutes from there
+    found.append(("seated-hanim-still", SEATED, Options(rest_pose="hanim", animation="none")))
+    found.append(("seated-hanim", SEATED, Options(rest_pose="hanim")))
     return found
+
+
+SEATED = BUILD / "browser" / "seated.obj"
+
+
+def seat(figure: Path, target: Path) -> None:
+    """The figure posed seated with the pose command."""
+    from converter.variants import POSTURES
+
+    angles = {joint: {"axis_angle": [x, y, z, float(np.radians(degrees))]}
+              for joint, (x, y, z, degrees) in POSTURES["seated"].items()}
+    path = target.with_suffix(".json")
+    path.write_text(json.dumps(angles))
+    done = subprocess.run([sys.executable, "-m", "converter", "pose", str(figure), str(target), "--angles", str(path)],
+                          capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+
+
+def without_posture(path: Path, target: Path) -> Path:
+    """The file with the joints' initial rotations and translations taken out: the rest pose."""
+    tree = etree.parse(str(path))
+    for joint in tree.getroot().iter("HAnimJoint"):
+        joint.attrib.pop("rotation", None)
+        joint.attrib.pop("translation", None)
+    tree.write(str(target), xml_declaration=True, encoding="UTF-8")
+    return target
 
 
 def broken_files(good: Path) -> dict[str, Path]:
@@ -96,10 +138,12 @@ def outputs() -> dict[str, Path]:
     folder.mkdir(parents=True, exist_ok=True)
     SCREENS.mkdir(parents=True, exist_ok=True)
     files = {}
+    seat(SAMPLES / "welded.obj", SEATED)
     for name, source, options in cases():
         files[name] = folder / f"{name}.x3d"
         convert(source, files[name], options)
     files.update(broken_files(files["welded"]))
+    files["seated-rest-still"] = without_posture(files["seated-hanim-still"], folder / "seated-rest-still.x3d")
     return files
 
 
@@ -157,6 +201,18 @@ def test_x_ite_loads_and_plays(xite, outputs, name):
     assert bool(routes) == animated
     if animated:
         assert len(report["rotations"][0]) >= 2
+    # the picture at the hold against the one at the start: the figure itself moves (for a
+    # skinned humanoid, whose segments have no meshes, that is the skin bending)
+    assert (report["changed"] > MIN_MOTION) == animated, report["changed"]
+
+
+def test_x_ite_shows_the_modelled_posture(xite):
+    """Seated through its initial rotations, the figure stands lower and reaches further forward
+    than the same file in its rest pose."""
+    seated, rest = xite["seated-hanim-still"]["coverage"], xite["seated-rest-still"]["coverage"]
+    height = lambda c: c["box"][3] - c["box"][1]  # noqa: E731
+    assert height(seated) < 0.85 * height(rest)
+    assert seated["share"] < rest["share"]
 
 
 @pytest.mark.parametrize("name, words", [("broken_route", "hanim_r_nowhere"), ("broken_node", "HAnimSegmnt")])
@@ -180,13 +236,15 @@ def coverage(image: np.ndarray) -> float:
     return float((np.abs(image.astype(int) - background).sum(axis=2) > 24).mean())
 
 
-def castle(path: Path, times=(0.0, 1.0)) -> tuple[list[str], list[np.ndarray]]:
-    """Problems Castle reports (tovrmlx3d, then view3dscene), and a screenshot per time."""
+def castle(path: Path, times=(0.0, 1.0), tolerate: tuple[str, ...] = ()) -> tuple[list[str], list[np.ndarray]]:
+    """Problems Castle reports (tovrmlx3d, then view3dscene), but for lines holding one of
+    ``tolerate``, and a screenshot per time."""
     problems = []
     converted = subprocess.run(["tovrmlx3d", str(path)], capture_output=True, text=True, timeout=120)
     if converted.returncode:
         problems.append(f"tovrmlx3d failed ({converted.returncode})")
-    problems += [line for line in converted.stderr.splitlines() if line.strip()]
+    problems += [line for line in converted.stderr.splitlines()
+                 if line.strip() and not any(known in line for known in tolerate)]
     images = []
     for t in times:
         shot = SCREENS / f"{path.stem}.castle.t{t:g}.bmp"
@@ -198,7 +256,8 @@ def castle(path: Path, times=(0.0, 1.0)) -> tuple[list[str], list[np.ndarray]]:
             log = Path(config) / "view3dscene" / "view3dscene.log"
             text = (log.read_text(errors="replace") if log.exists() else "") + run.stdout + run.stderr
         problems += sorted({line for line in text.splitlines()
-                            if "Warning" in line and not line.startswith(CASTLE_STARTUP_NOTICE)})
+                            if "Warning" in line and not line.startswith(CASTLE_STARTUP_NOTICE)
+                            and not any(known in line for known in tolerate)})
         if run.returncode or not shot.exists():
             problems.append(f"view3dscene made no screenshot ({run.returncode})")
             continue
@@ -208,7 +267,7 @@ def castle(path: Path, times=(0.0, 1.0)) -> tuple[list[str], list[np.ndarray]]:
 
 @pytest.mark.parametrize("name", good_names())
 def test_castle_reads_renders_and_plays(outputs, name):
-    problems, images = castle(outputs[name])
+    problems, images = castle(outputs[name], tolerate=CASTLE_HANIM_2_GAP if "4.0" in name else ())
     assert problems == []
     assert min(coverage(image) for image in images) >= MIN_COVERAGE
     moved = not np.array_equal(images[0], images[1])
@@ -236,3 +295,20 @@ def test_castle_notice_is_not_about_the_file(tmp_path):
         log = (Path(config) / "view3dscene" / "view3dscene.log").read_text(errors="replace")
     warnings = [line for line in log.splitlines() if "Warning" in line]
     assert len(warnings) == 1 and warnings[0].startswith(CASTLE_STARTUP_NOTICE)
+
+
+def test_castle_gap_is_the_hanim_2_fields_alone(tmp_path, outputs):
+    """The only thing Castle warns about in an X3D 4.0 output is the two HAnim 2.0 fields it
+    predates: with them taken out, the same file reads without a warning."""
+    tree = etree.parse(str(outputs["welded-4.0"]))
+    humanoid = tree.getroot().find(".//HAnimHumanoid")
+    whole = tmp_path / "whole.x3d"
+    tree.write(str(whole), xml_declaration=True, encoding="UTF-8")
+    for field in ("loa", "skeletalConfiguration"):
+        del humanoid.attrib[field]
+    without = tmp_path / "without.x3d"
+    tree.write(str(without), xml_declaration=True, encoding="UTF-8")
+    warnings = lambda path: [line for line in subprocess.run(  # noqa: E731
+        ["tovrmlx3d", str(path)], capture_output=True, text=True, timeout=120).stderr.splitlines() if line.strip()]
+    assert len(warnings(whole)) == 2 and all(any(k in w for k in CASTLE_HANIM_2_GAP) for w in warnings(whole))
+    assert warnings(without) == []

@@ -11,7 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Callable
 
-from . import obj, x3d
+from . import html_page, obj, wrl, x3d, x3dj, x3dv
 
 READERS: dict[str, Callable] = {
     ".obj": obj.read,
@@ -20,6 +20,11 @@ READERS: dict[str, Callable] = {
 
 ENCODERS: dict[str, Callable] = {
     ".x3d": x3d.encode,
+    ".x3dv": x3dv.encode,
+    ".wrl": wrl.encode,
+    ".x3dj": x3dj.encode,
+    ".json": x3dj.encode,
+    ".html": html_page.encode,
 }
 
 

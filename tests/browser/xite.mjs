@@ -4,6 +4,10 @@
 //
 //   node xite.mjs --out DIR file.x3d ...
 //
+// A file is loaded into page.html, except a file ending in .html: that is a standalone page, opened
+// as it is, loading its own scene, and page.html's report functions are injected into it once the
+// scene has loaded, so the same report comes back.
+//
 // Judging is left to the caller (tests/test_browser.py). Nothing leaves 127.0.0.1: every other
 // request is aborted, and the browser is the system's, never a downloaded one.
 import fs from "node:fs";
@@ -66,8 +70,13 @@ await context.route(url => !url.href.startsWith(origin + "/"), route => route.ab
 
 const sleep = ms => new Promise(done => setTimeout(done, ms));
 
+// page.html's own script: the report functions, for injecting into standalone pages
+const reportScript = fs.readFileSync(path.join(here, "page.html"), "utf8").match(/<script>([\s\S]*?)<\/script>/)[1];
+
 // A file that has not been looked at within this time is reported as timed out, and the next goes on.
 const PER_FILE_MS = 90000;
+const START_OF_CYCLE = 0.15;  // the salute has hardly begun by this fraction of its cycle
+const HALF_HOLD = 0.2;  // the hand stays at the brow this far either side of mid-cycle
 
 for (const [index, file] of files.entries()) {
   // one retry when a look times out: on a loaded machine a page can miss its deadline once
@@ -104,24 +113,60 @@ async function lookAt(index, file) {
 }
 
 async function look(page, report, index, file, name) {
-  await page.goto(`${origin}/page.html`, { waitUntil: "load" });
-  await page.waitForFunction(() => window.X3D && X3D.getBrowser("#view"));
-  report.scene = await page.evaluate(url => window.loadScene(url), `${origin}/file/${index}/${encodeURIComponent(path.basename(file))}`);
+  const url = `${origin}/file/${index}/${encodeURIComponent(path.basename(file))}`;
+  if (file.endsWith(".html")) {
+    report.scene = await openPage(page, url);
+  } else {
+    await page.goto(`${origin}/page.html`, { waitUntil: "load" });
+    await page.waitForFunction(() => window.X3D && X3D.getBrowser("#view"));
+    report.scene = await page.evaluate(url => window.loadScene(url), url);
+  }
   report.loaded = true;
+  const cycle = Math.min(await page.evaluate(() => window.longestCycle()), 6);
+  // the picture at the start of the cycle, when a salute is at rest, to compare with the hold;
+  // on a busy machine a screenshot can take long enough to land in the hold, so that one is retaken
+  let first;
+  for (let attempt = 0; attempt < 3; attempt++) {
+    if (cycle) await page.waitForFunction(() => window.clockFraction() < 0.04, null,
+                                          { timeout: 2000 * cycle, polling: 20 }).catch(() => {});
+    first = await page.locator("x3d-canvas").screenshot();
+    if (!cycle || await page.evaluate(() => window.clockFraction()) < START_OF_CYCLE) break;
+  }
   // eight looks at the routed rotations, spread over one cycle of the slowest TimeSensor, so a
   // slow page start cannot make every look fall into a pause of the motion
-  const cycle = Math.min(await page.evaluate(() => window.longestCycle()), 6);
   report.rotations = [];
   for (let look = 0; look < 8; look++) {
     await sleep(cycle ? 1000 * cycle / 8 : 150);
     report.rotations.push(await page.evaluate(() => window.routedRotations()));
   }
-  // the picture at mid-cycle: the salute's hold
-  if (cycle) await page.waitForFunction(() => Math.abs(window.clockFraction() - 0.5) < 0.03, null,
-                                        { timeout: 2000 * cycle, polling: 20 }).catch(() => {});
-  const shot = await page.locator("x3d-canvas").screenshot();
+  // the picture at mid-cycle, the salute's hold, retaken like the first if it slipped out of the hold
+  let shot;
+  for (let attempt = 0; attempt < 3; attempt++) {
+    if (cycle) await page.waitForFunction(() => Math.abs(window.clockFraction() - 0.5) < 0.03, null,
+                                          { timeout: 2000 * cycle, polling: 20 }).catch(() => {});
+    shot = await page.locator("x3d-canvas").screenshot();
+    if (!cycle || Math.abs(await page.evaluate(() => window.clockFraction()) - 0.5) < HALF_HOLD) break;
+  }
   const screenshot = path.join(out, `${name}.x_ite.png`);
   fs.writeFileSync(screenshot, shot);
   report.screenshot = screenshot;
   report.coverage = await page.evaluate(png => window.coverage(png), shot.toString("base64"));
+  report.changed = await page.evaluate(([a, b]) => window.changed(a, b), [first.toString("base64"), shot.toString("base64")]);
+}
+
+// A standalone page: X_ITE tells the x3d-canvas "load" or "error" when the page's own scene is done.
+// The events do not bubble and never reach the window, so a listener capturing them on the document,
+// set before the page's scripts run, hears them.
+async function openPage(page, url) {
+  await page.addInitScript(() => {
+    for (const kind of ["load", "error"])
+      document.addEventListener(kind, event => {
+        if (event.target.localName === "x3d-canvas") window.pageScene = kind;
+      }, true);
+  });
+  await page.goto(url, { waitUntil: "load" });
+  await page.waitForFunction(() => window.pageScene);
+  if (await page.evaluate(() => window.pageScene) === "error") throw new Error("the page's scene failed to load");
+  await page.addScriptTag({ content: reportScript });
+  return await page.evaluate(() => window.describeScene());
 }

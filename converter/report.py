@@ -1,0 +1,73 @@
+"""The joint report: each joint the converter found, with the evidence it rests on, as JSON or CSV.
+
+Rows come from the skeleton after the whole pipeline, so centres are in the output's frame:
+metres, Y up, the figure facing +Z with its origin on the ground between the feet.  r and |S|
+are the boundary set's radius and size (extract_joints), so a user can see which joints to check.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+from pathlib import Path
+
+from .errors import ConversionError
+from .model import Skeleton
+from .pipeline import Result, write_atomically
+
+REPORT_FORMATS = (".json", ".csv")
+COLUMNS = ("joint", "part", "x", "y", "z", "r", "S", "shape", "confidence")
+FRAME = "metres, Y up, facing +Z, origin on the ground between the feet"
+
+
+def joint_rows(skeleton: Skeleton) -> list[dict]:
+    """One row per joint, the root first, in the order the pipeline found them."""
+    return [
+        {
+            "joint": joint.name,
+            "part": joint.part,
+            "x": float(joint.centre[0]),
+            "y": float(joint.centre[1]),
+            "z": float(joint.centre[2]),
+            "r": float(joint.radius),
+            "S": int(joint.boundary_size),
+            "shape": joint.shape,
+            "confidence": float(joint.confidence),
+        }
+        for joint in skeleton.joints.values()
+    ]
+
+
+def report_format(path: str | Path) -> str | None:
+    """'.json' or '.csv' by the file name, else None."""
+    name = str(path).lower()
+    return next((suffix for suffix in REPORT_FORMATS if name.endswith(suffix)), None)
+
+
+def encode_report(result: Result, fmt: str, source: str = "", output: str = "") -> bytes:
+    rows = joint_rows(result.skeleton)
+    if fmt == ".csv":
+        text = io.StringIO()
+        writer = csv.DictWriter(text, fieldnames=COLUMNS, lineterminator="\n")
+        writer.writeheader()
+        writer.writerows(rows)  # str() of a float is its shortest exact form: the numbers read back equal
+        return text.getvalue().encode("utf-8")
+    if fmt == ".json":
+        document = {
+            "source": source,
+            "output": output,
+            "frame": FRAME,
+            "height": result.figure.height,
+            "joints": rows,
+        }
+        return (json.dumps(document, indent=2) + "\n").encode("utf-8")
+    raise ValueError(f"unknown report format {fmt!r}")
+
+
+def write_report(path: str | Path, result: Result, source: str = "", output: str = "") -> None:
+    """Write the joint report, JSON or CSV by the file name, atomically like the X3D output."""
+    fmt = report_format(path)
+    if fmt is None:
+        raise ConversionError("a report file name must end in .json or .csv", str(path))
+    write_atomically(path, encode_report(result, fmt, source, output))

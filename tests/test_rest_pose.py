@@ -1,0 +1,149 @@
+"""Facing, ground and rest poses: any posture in, a standard humanoid out."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from conftest import SAMPLES, require_shared
+from converter.extract_joints import extract_joints
+from converter.formats import obj
+from converter.kinematics import Body
+from converter.map_parts import map_parts, part_map
+from converter.pipeline import Options, build, convert
+from converter.rest_pose import facing_cues, place
+from converter.units import to_metres
+from converter.validate import parse_document
+from converter.variants import POSTURES, posed_figure
+
+
+def figure_of(path):
+    return to_metres(map_parts(obj.read(path), "1.0", part_map("1.0", None)))
+
+
+def rest_skeleton(figure, rest_pose="hanim") -> dict[str, np.ndarray]:
+    """Joint centres (by part) of the recovered rest pose, relative to the root joint."""
+    placed, skeleton = place(figure, extract_joints(figure), rest_pose)
+    root = skeleton.joints[next(iter(placed.parts))].centre
+    return {part: joint.centre - root for part, joint in skeleton.joints.items()}
+
+
+def worst_gap(a: dict, b: dict, height: float) -> float:
+    return max(np.linalg.norm(a[k] - b[k]) for k in a) / height
+
+
+def turned(figure, degrees: float):
+    angle = np.radians(degrees)
+    c, s = np.cos(angle), np.sin(angle)
+    rotation = np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
+    mesh = figure.mesh
+    return dataclasses.replace(figure, mesh=dataclasses.replace(mesh, vertices=mesh.vertices @ rotation.T))
+
+
+# The rest skeleton does not depend on the posture
+
+WELDED_FIGURES = [SAMPLES / "welded.obj", SAMPLES / "posed.obj"]
+
+
+@pytest.mark.parametrize("posture", sorted(POSTURES))
+@pytest.mark.parametrize("path", WELDED_FIGURES + ["makehuman"], ids=lambda p: getattr(p, "stem", p))
+def test_the_rest_skeleton_of_a_posed_figure_is_the_unposed_one(path, posture):
+    """Posed rigidly by the project's own poser, then re-posed into H-Anim's default position:
+    every joint within 1 % of the height of where the unposed figure's rest pose has it."""
+    if path == "makehuman":
+        path = require_shared("models", "makehuman", "makehuman.obj")
+    figure = figure_of(path)
+    posed, _ = posed_figure(figure, extract_joints(figure), POSTURES[posture])
+    assert worst_gap(rest_skeleton(posed), rest_skeleton(figure), figure.height) < 0.01
+
+
+@pytest.mark.parametrize("rest_pose, upper_arm", [("hanim", (0, -1, 0)), ("tpose", (1, 0, 0))])
+def test_rest_poses_point_the_bones_as_defined(rest_pose, upper_arm):
+    figure = figure_of(SAMPLES / "posed.obj")
+    placed, skeleton = place(figure, extract_joints(figure), rest_pose)
+    joint = {placed.parts[p].joint: j.centre for p, j in skeleton.joints.items()}
+    direction = lambda a, b: (joint[b] - joint[a]) / np.linalg.norm(joint[b] - joint[a])  # noqa: E731
+    assert direction("l_shoulder", "l_elbow") @ np.array(upper_arm) > np.cos(np.radians(2))
+    assert direction("l_elbow", "l_wrist") @ np.array(upper_arm) > np.cos(np.radians(2))
+    assert direction("r_shoulder", "r_elbow") @ (np.array(upper_arm) * [-1, 1, 1]) > np.cos(np.radians(2))
+    for side in "lr":
+        assert direction(f"{side}_hip", f"{side}_knee") @ [0, -1, 0] > np.cos(np.radians(2))
+        assert direction(f"{side}_knee", f"{side}_ankle") @ [0, -1, 0] > np.cos(np.radians(2))
+
+
+def test_the_posture_survives_as_initial_rotations():
+    """The rest geometry turned by the joints' initial rotations, and moved by the root's initial
+    translation, is the figure as modelled: exactly, but for the vertices of welded seams, which
+    rest where the child segment takes them."""
+    result = build(SAMPLES / "posed.obj", Options(rest_pose="hanim", animation="none"))
+    modelled = build(SAMPLES / "posed.obj", Options(animation="none"))
+    humanoid = result.humanoid
+    body = Body.from_humanoid(humanoid)
+    rotations = np.array([j.rotation if j.rotation is not None else np.eye(3) for j in humanoid.joints])
+    assert sum(not np.allclose(r, np.eye(3)) for r in rotations) >= 6, "the posture is in the rotations"
+    motions = body.transforms_from_rotations(rotations)
+    motions[:, :3, 3] += humanoid.joints[0].translation
+    figure = result.figure
+    parts_per_vertex = np.zeros(len(figure.mesh.vertices), int)
+    for part in figure.parts.values():
+        parts_per_vertex[part.vertices] += 1
+    matched = seam_misses = 0
+    for joint, as_modelled in zip(humanoid.joints, modelled.humanoid.joints):
+        if joint.segment is None or joint.segment.geometry is None:
+            continue
+        motion = motions[body.index[joint.name]]
+        shown = joint.segment.geometry.points @ motion[:3, :3].T + motion[:3, 3]
+        close = np.linalg.norm(shown - as_modelled.segment.geometry.points, axis=1) < 1e-6
+        matched += close.sum()
+        shared = parts_per_vertex[figure.parts[joint.segment.part].vertices] > 1
+        seam_misses += (~close & ~shared).sum()
+    assert seam_misses == 0 and matched > 0.9 * len(figure.mesh.vertices)
+    rest_arm = humanoid.joint("l_elbow").centre - humanoid.joint("l_shoulder").centre
+    modelled_arm = modelled.humanoid.joint("l_elbow").centre - modelled.humanoid.joint("l_shoulder").centre
+    assert np.degrees(np.arccos(rest_arm @ modelled_arm / np.linalg.norm(rest_arm) / np.linalg.norm(modelled_arm))) > 20
+
+
+def test_rotations_are_written_and_the_rest_pose_is_valid(tmp_path, schema_dir):
+    target = tmp_path / "posed.x3d"
+    result = convert(SAMPLES / "posed.obj", target, Options(rest_pose="tpose", schema=schema_dir))
+    assert result.report.ok
+    written = [j for j in parse_document(target).getroot().iter("HAnimJoint") if j.get("rotation")]
+    assert len(written) >= 6
+    angles = [float(j.get("rotation").split()[3]) for j in written]
+    assert max(angles) > np.radians(30)
+
+
+# Facing and ground
+
+@pytest.mark.parametrize("degrees", [90, 180, -90, 37])
+def test_a_turned_figure_is_turned_back_to_face_plus_z(degrees):
+    figure = figure_of(SAMPLES / "welded.obj")
+    facing = rest_skeleton(figure, "as-is")
+    again = rest_skeleton(turned(figure, degrees), "as-is")
+    assert worst_gap(again, facing, figure.height) < 0.002
+
+
+def test_the_facing_cues_agree_on_every_shared_figure():
+    for name in ("KoreanCharacter01Jin", "KoreanCharacter12Sun", "makehuman"):
+        figure = figure_of(require_shared("models", name, f"{name}.obj"))
+        cues = facing_cues(figure, extract_joints(figure))
+        assert {"l foot", "r foot", "hips"} <= set(cues)
+        for cue in cues.values():
+            assert cue @ [0, 0, 1] > np.cos(np.radians(45)), (name, cues)
+
+
+def test_the_eyes_tell_the_face():
+    figure = figure_of(SAMPLES / "welded.obj")
+    cues = facing_cues(figure, extract_joints(figure))
+    assert cues["face"] @ [0, 0, 1] > np.cos(np.radians(10))
+
+
+@pytest.mark.parametrize("rest_pose", ["as-is", "hanim"])
+def test_the_origin_is_on_the_ground_between_the_feet(rest_pose):
+    result = build(SAMPLES / "posed.obj", Options(rest_pose=rest_pose, animation="none"))
+    vertices = result.figure.mesh.vertices
+    assert abs(vertices[:, 1].min()) < 1e-9
+    ankles = (result.humanoid.joint("l_ankle").centre + result.humanoid.joint("r_ankle").centre) / 2
+    assert abs(ankles[0]) < 1e-9 and abs(ankles[2]) < 1e-9
