@@ -96,6 +96,11 @@ def test_human_readable_output():
                for line in lines)
 
 
+def test_height_in_metres_is_said_once():
+    done = run("inspect", require_shared("models", "KoreanCharacter01Jin", "KoreanCharacter01Jin.obj"))
+    assert "units: m (detected), height 1.592 m" in done.stdout.splitlines()
+
+
 def test_options_change_the_facts():
     facts = inspect_json(SAMPLES / "simple.obj", "--units", "cm", "--x3d-version", "4.0")
     assert facts["units"]["name"] == "cm" and facts["units"]["detected"] is False
