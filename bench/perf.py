@@ -16,7 +16,6 @@ These machines are noisy: only the ratios within one run mean much.
 from __future__ import annotations
 
 import argparse
-import os
 import resource
 import subprocess
 import sys

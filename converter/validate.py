@@ -7,9 +7,10 @@ network access, so a hostile file can neither read local files nor call out.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import functools
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -35,7 +36,7 @@ class Problem:
 @dataclass
 class Report:
     source: str
-    problems: list[Problem] = field(default_factory=list)
+    problems: list[Problem] = dataclasses.field(default_factory=list)
     schema: str | None = None
     joints: int = 0
 

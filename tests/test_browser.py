@@ -51,13 +51,18 @@ def tools_missing() -> list[str]:
     return missing
 
 
-@pytest.fixture(scope="session", autouse=True)
-def browsers_present():
+def require_browsers() -> None:
+    """Skip when a browser tool is missing; under CI=true that is a failure."""
     missing = tools_missing()
     if missing:
         if os.environ.get("CI") == "true":
             pytest.fail(f"browser tests need {', '.join(missing)}, and CI=true")
         pytest.skip(f"browser tests need {', '.join(missing)}")
+
+
+@pytest.fixture(scope="session", autouse=True)
+def browsers_present():
+    require_browsers()
 
 
 def animation_file() -> Path:

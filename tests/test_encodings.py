@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import copy
 import json
-import os
 import re
 import subprocess
 import time
@@ -28,7 +27,7 @@ from converter.formats import ENCODERS, html_page, wrl, x3dj, x3dv
 from converter.pipeline import Options, convert
 from converter.write_x3d import ELEMENTS
 from converter.x3d_fields import number_bytes
-from test_browser import HERE, MIN_COVERAGE, SCREENS, castle, coverage, tools_missing, xite_problems
+from test_browser import HERE, MIN_COVERAGE, SCREENS, castle, coverage, require_browsers, xite_problems
 
 BUILD = REPO / "build" / "encodings"
 SHARED_FIGURE = "makehuman"  # the biggest shared figure: 52 parts, welded
@@ -498,27 +497,28 @@ def test_strings_are_quoted_and_escaped():
 TYPED = [".x3dv", ".wrl", ".x3dj"]
 
 
-@pytest.mark.parametrize("suffix", TYPED)
-def test_a_field_the_tables_do_not_know_is_an_error(trees, suffix):
-    tree = copy.deepcopy(trees["simple"])
+def unknown_field(tree):
     tree.getroot().find(".//HAnimJoint[@name='l_elbow']").set("elbowGrease", "1")
-    with pytest.raises(ConversionError, match="HAnimJoint field elbowGrease: no X3D type is known"):
-        encoded(tree, suffix)
 
 
-@pytest.mark.parametrize("suffix", TYPED)
-def test_a_node_the_tables_do_not_know_is_an_error(trees, suffix):
-    tree = copy.deepcopy(trees["simple"])
+def unknown_node(tree):
     tree.getroot().find(".//HAnimSegment[@name='skull']").append(etree.Element("Sphere", radius="0.1"))
-    with pytest.raises(ConversionError, match="no X3D node type Sphere is known"):
-        encoded(tree, suffix)
+
+
+def unknown_statement_attribute(tree):
+    tree.getroot().find(".//ROUTE").set("priority", "high")
 
 
 @pytest.mark.parametrize("suffix", TYPED)
-def test_a_statement_attribute_the_tables_do_not_know_is_an_error(trees, suffix):
+@pytest.mark.parametrize("damage, message", [
+    (unknown_field, "HAnimJoint field elbowGrease: no X3D type is known"),
+    (unknown_node, "no X3D node type Sphere is known"),
+    (unknown_statement_attribute, "ROUTE field priority: no X3D type is known"),
+])
+def test_what_the_tables_do_not_know_is_an_error(trees, suffix, damage, message):
     tree = copy.deepcopy(trees["simple"])
-    tree.getroot().find(".//ROUTE").set("priority", "high")
-    with pytest.raises(ConversionError, match="ROUTE field priority: no X3D type is known"):
+    damage(tree)
+    with pytest.raises(ConversionError, match=message):
         encoded(tree, suffix)
 
 
@@ -574,11 +574,7 @@ def test_shared_figure_is_among_the_cases():
 
 @pytest.fixture(scope="session")
 def browsers():
-    missing = tools_missing()
-    if missing:
-        if os.environ.get("CI") == "true":
-            pytest.fail(f"browser tests need {', '.join(missing)}, and CI=true")
-        pytest.skip(f"browser tests need {', '.join(missing)}")
+    require_browsers()
 
 
 @pytest.fixture(scope="session")
