@@ -175,7 +175,7 @@ def main(argv=None) -> int:
 
 def stage_table(path: str) -> int:
     """Stage timings in a fresh process, so that the peak RSS is this figure's alone."""
-    runtime.small_pages()  # as the command does
+    runtime.tune_memory()  # as the command does
     rows = stages(Path(path), Path(path).with_suffix(".stages.x3d"))
     total = sum(seconds for _, seconds, _ in rows)
     for name, seconds, rss in rows:

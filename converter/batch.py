@@ -153,9 +153,9 @@ def _in_processes(tasks, runnable, options, jobs, done) -> dict[int, Outcome]:
 def _start_worker(threads: int, ready) -> None:
     os.environ["POSER2HANIM_THREADS"] = str(threads)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
-    from .runtime import small_pages
+    from .runtime import tune_memory
 
-    small_pages()
+    tune_memory()
     # every worker is up before any takes a file, so that -j N converts N files at once from the start
     try:
         ready.wait(READY_TIMEOUT)

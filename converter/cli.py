@@ -69,9 +69,9 @@ def main(context):
 
     Run `poser2hanim COMMAND --help` for each command.
     """
-    from .runtime import small_pages
+    from .runtime import tune_memory
 
-    small_pages()
+    tune_memory()
 
 
 # The options of a conversion: convert and batch take the same list

@@ -90,10 +90,10 @@ def extract_joints(figure: Figure, r0_fraction: float = R0_FRACTION) -> Skeleton
                 f"{part.name} and {part.parent} do not touch: no vertices within {FAR_APART_FRACTION:.0%} of the "
                 f"height; the joint is the mean of the boundary set found with r = {joints[part.name].radius / height:.0%}"
             )
-    root = _root_joint(figure, joints, clouds, warnings)
+    root = _root_joint(figure, joints, warnings)
     joints = {root.part: root, **joints}
     sites = [
-        Site(part.end_site, part.name, _farthest_point(clouds[part.name].points, joints[part.name].centre))
+        Site(part.end_site, part.name, _farthest_point(figure.mesh.vertices[part.vertices], joints[part.name].centre))
         for part in figure.parts.values()
         if part.end_site
     ]
@@ -216,6 +216,11 @@ def _near(cloud: _PartCloud, other: _PartCloud, r: float) -> np.ndarray:
     return candidates[distance < r]
 
 
+def welded_vertices(figure: Figure, child: str, parent: str) -> np.ndarray:
+    """The vertices that the faces of both parts use, sorted."""
+    return np.intersect1d(figure.parts[child].vertices, figure.parts[parent].vertices, assume_unique=True)
+
+
 def _distinct_rows(points: np.ndarray) -> np.ndarray:
     """The distinct rows, in the order np.unique gives them, sorted as raw bytes."""
     rows = np.ascontiguousarray(points).view(np.dtype((np.void, points.itemsize * points.shape[1]))).ravel()
@@ -224,7 +229,11 @@ def _distinct_rows(points: np.ndarray) -> np.ndarray:
 
 
 def _boundary_joint(clouds: _Clouds, child: str, parent: str, name: str, r0: float) -> Joint:
-    points, r = boundary_set(clouds[child], clouds[parent], r0, clouds.rim(child), clouds.rim(parent))
+    # a welded seam is told by the faces alone, and its S is the vertices both parts share: no
+    # search, and no KD-tree, is needed
+    points, r = _distinct_rows(clouds.figure.mesh.vertices[welded_vertices(clouds.figure, child, parent)]), r0
+    if len(points) < MIN_POINTS:
+        points, r = boundary_set(clouds[child], clouds[parent], r0, clouds.rim(child), clouds.rim(parent))
     shape, confidence = judge_boundary(points, r, r0)
     return Joint(part=child, name=name, centre=points.mean(axis=0), radius=r, boundary_size=len(points),
                  method="boundary", shape=shape, confidence=confidence, boundary=points)
@@ -246,7 +255,7 @@ def judge_boundary(points: np.ndarray, r: float, r0: float) -> tuple[str, float]
     return shape, round(float(confidence), 3)
 
 
-def _root_joint(figure: Figure, joints: dict[str, Joint], clouds: _Clouds, warnings: list[str]) -> Joint:
+def _root_joint(figure: Figure, joints: dict[str, Joint], warnings: list[str]) -> Joint:
     """The sacroiliac: where the root part meets the lowest spine part, or the root part's centre."""
     root = next(p for p in figure.parts.values() if p.parent is None)
     spine = [p.name for p in figure.parts.values() if p.parent == root.name and p.spine]
@@ -255,7 +264,7 @@ def _root_joint(figure: Figure, joints: dict[str, Joint], clouds: _Clouds, warni
         return dataclasses.replace(found, part=root.name, name=root.joint, centre=found.centre.copy(),
                                    method=f"boundary with {spine[0]}")
     warnings.append(f"{root.name} has no spine part above it; the root is the centre of {root.name}'s vertices")
-    points = clouds[root.name].points
+    points = figure.mesh.vertices[root.vertices]
     return Joint(part=root.name, name=root.joint, centre=points.mean(axis=0), radius=0.0,
                  boundary_size=len(points), method="centroid", shape="patch", confidence=0.3)
 

@@ -22,7 +22,7 @@ from .model import Figure, Humanoid, Motion, Skeleton
 from .rest_pose import place
 from .units import to_metres
 from .validate import Report, load_schema, schema_file, validate
-from .write_x3d import ELEMENTS, X3D_VERSIONS, write_x3d
+from .write_x3d import ELEMENTS, X3D_VERSIONS, with_motion, write_x3d
 
 
 @dataclass
@@ -134,10 +134,15 @@ def build(source: str | Path, options: Options, clock: _Clock | None = None) -> 
     if animation == "salute" and not can_salute(humanoid):
         warnings.append("no salute: the figure lacks a right arm or a head")
         animation = None
+    # the humanoid's document does not depend on the motion: it is written (numpy formatting the
+    # big arrays, mostly without the GIL) while the motion is solved (Python, holding it)
+    document = _Background(write_x3d, humanoid, None, options.x3d_version, None, {"source": Path(source).name})
     clock.start("animate")
     motion = animate(humanoid, animation)
     clock.start("write")
-    tree = write_x3d(humanoid, motion, options.x3d_version, meta={"source": Path(source).name})
+    tree = document.result()
+    if motion is not None:
+        tree = with_motion(tree, motion)
     clock.stop()
     return Result(figure, skeleton, humanoid, motion, tree, Report(str(source)), None, warnings=warnings,
                   timings=clock.timings)
@@ -189,7 +194,8 @@ def write_atomically(target: str | Path, data: bytes) -> None:
 
 
 class _Background:
-    """Run a function in a thread: lxml compiles an XSD without holding the GIL."""
+    """Run a function in a thread, alongside work that holds the GIL less or more (lxml compiles
+    an XSD without it); result() hands over its value or its error."""
 
     def __init__(self, function, *args):
         self._value = self._error = None

@@ -1,9 +1,10 @@
 """How the process runs: one pool of threads for array work (numpy lets go of the GIL in its
-loops over big arrays, so blocks of such work run on every core), and memory pages."""
+loops over big arrays, so blocks of such work run on every core), and how it takes memory."""
 
 from __future__ import annotations
 
 import concurrent.futures
+import ctypes
 import functools
 import os
 from typing import Callable, Iterable, TypeVar
@@ -32,7 +33,29 @@ def blockwise(work: Callable[[T], R], items: Iterable[T], parallel: bool = True)
     return [work(item) for item in items]
 
 
-def small_pages() -> None:
+def tune_memory() -> None:
+    """Set up memory for big arrays and threads; call it before any thread starts."""
+    _one_malloc_arena()
+    _small_pages()
+
+
+M_ARENA_MAX = -8  # glibc's mallopt parameter
+
+
+def _one_malloc_arena() -> None:
+    """Keep glibc's malloc to one arena.
+
+    Each thread that allocates would get an arena of its own, and memory freed in one is not
+    reused by another: with the array work spread over threads, the peak grows by a sixth for
+    the same work.  The big arrays come from mmap, without the arena's lock, so one costs no time.
+    """
+    try:
+        ctypes.CDLL(None).mallopt(M_ARENA_MAX, 1)
+    except (OSError, AttributeError):  # not glibc
+        pass
+
+
+def _small_pages() -> None:
     """Ask numpy not to request transparent huge pages for big arrays.
 
     Where the kernel compacts memory on the spot to serve them (defrag 'madvise' or 'always'),

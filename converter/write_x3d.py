@@ -61,10 +61,16 @@ def write_x3d(humanoid: Humanoid, motion: Motion | None = None, x3d_version: str
     for viewpoint in viewpoints(humanoid.view_bounds if humanoid.view_bounds is not None else humanoid.bounds):
         scene.append(viewpoint)
     scene.append(HAnimHumanoid(humanoid, version))
-    if motion is not None:
-        for node in animation_nodes(motion):
-            scene.append(node)
-    return etree.ElementTree(root)
+    tree = etree.ElementTree(root)
+    return with_motion(tree, motion) if motion is not None else tree
+
+
+def with_motion(tree: etree._ElementTree, motion: Motion) -> etree._ElementTree:
+    """The document with the motion's clock, interpolators and routes added to its scene."""
+    scene = tree.getroot().find("Scene")
+    for node in animation_nodes(motion):
+        scene.append(node)
+    return tree
 
 
 def doctype(x3d_version: str) -> str:

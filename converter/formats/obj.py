@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import gzip
 import os
+import threading
 import warnings
 from pathlib import Path
 
@@ -65,8 +66,12 @@ def parse(data: bytes, source: str = "<obj>") -> Mesh:
     _reject_non_text(data, source)
     data = _plain_text(data)
     lines = _Lines(data, source)
-    # of a bad vertex and a bad face, the earlier line is reported
-    numbers, faces = _earliest_error(lambda: _vertex_data(lines), lambda: _faces(lines, _groups(lines)))
+    # of a bad vertex and a bad face, the earlier line is reported.  The vertices are parsed in a
+    # thread of their own: numpy parses floats holding the GIL, and the faces mostly without it.
+    # The warning filter is the process's, so it is set once here around both.
+    with warnings.catch_warnings():
+        warnings.filterwarnings("error", category=DeprecationWarning)
+        numbers, faces = _earliest_error(lambda: _vertex_data(lines), lambda: _faces(lines, _groups(lines)))
     vertices, texcoords, normals = numbers
     return Mesh(
         source=source,
@@ -86,14 +91,24 @@ def _vertex_data(lines: "_Lines") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return vertices, texcoords, normals
 
 
-def _earliest_error(*jobs):
-    """Every job's result; when some fail, the error with the earliest line."""
-    outcomes = []
-    for job in jobs:
+def _earliest_error(first, second):
+    """Both jobs' results, the first run in a thread of its own; when some fail, the error with
+    the earliest line."""
+    outcomes = [None, None]
+
+    def run(k, job):
         try:
-            outcomes.append((job(), None))
-        except ConversionError as error:
-            outcomes.append((None, error))
+            outcomes[k] = (job(), None)
+        except BaseException as error:  # handed over below
+            outcomes[k] = (None, error)
+
+    alongside = threading.Thread(target=run, args=(0, first), daemon=True)
+    alongside.start()
+    run(1, second)
+    alongside.join()
+    for _, error in outcomes:
+        if error is not None and not isinstance(error, ConversionError):
+            raise error
     errors = [e for _, e in outcomes if e is not None]
     if errors:
         raise min(errors, key=lambda e: e.line or 0)
@@ -298,10 +313,7 @@ def _parse_numbers(chunk: np.ndarray, dtype) -> np.ndarray | None:
         blank = np.flatnonzero(chunk[len(chunk) * k // pieces:] <= _SPACE)
         cuts.append(len(chunk) * k // pieces + int(blank[0]) if len(blank) else len(chunk))
     cuts.append(len(chunk))
-    # the filter is the process's, so it is set once here around all the pieces' threads
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        parsed = blockwise(lambda k: _parse_piece(chunk[cuts[k]:cuts[k + 1]], dtype), range(pieces), pieces > 1)
+    parsed = blockwise(lambda k: _parse_piece(chunk[cuts[k]:cuts[k + 1]], dtype), range(pieces), pieces > 1)
     if any(p is None for p in parsed):
         return None
     if np.dtype(dtype).kind == "i" and all(p.dtype == np.int32 for p in parsed):
