@@ -10,7 +10,7 @@ import click
 
 from . import __version__
 from .errors import ConversionError
-from .units import UNIT_NAMES, UP_AXES
+from .units import UNIT_NAMES, UP_AXES, height_text
 
 PROG = "poser2hanim"
 PROGRESS_FROM = 8 << 20  # bytes of input: smaller files convert in about a second
@@ -470,7 +470,7 @@ def _describe(result, verbose: int) -> None:
     figure, humanoid = result.figure, result.humanoid
     units = figure.units
     how = "detected" if units.detected else "given"
-    _say(f"units: {units.name} ({how}), height {units.height_in_units:g} {units.name} = {figure.height:.3f} m")
+    _say(f"units: {units.name} ({how}), height {height_text(units.name, units.height_in_units, figure.height)}")
     placement = result.skeleton.placement
     turn = np.degrees(np.arctan2(placement[0, 2], placement[0, 0]))
     _say(f"placed: turned {turn:.0f} degrees about +Y to face +Z, origin on the ground between the feet")

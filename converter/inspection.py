@@ -19,6 +19,7 @@ from .jobs import STDIN_NAME, STDIO, readable
 from .map_parts import group_part, part_map, shorten
 from .model import Figure
 from .pipeline import Options, build
+from .units import height_text
 from .write_x3d import X3D_VERSIONS
 
 
@@ -107,11 +108,6 @@ def unknown_groups(figure: Figure, hanim_version: str, overrides: str | Path | N
     return found
 
 
-def _height(units: dict, metres: float) -> str:
-    in_metres = f"{metres:.3f} m"
-    return in_metres if units["name"] == "m" else f"{units['height_in_units']:g} {units['name']} = {in_metres}"
-
-
 def format_text(facts: dict) -> str:
     """The facts for a person to read."""
     units = facts["units"]
@@ -120,7 +116,7 @@ def format_text(facts: dict) -> str:
     lines = [
         f"{facts['source']}: {len(facts['parts'])} parts, {facts['joints']} joints, "
         f"H-Anim {facts['hanim_version']}, LOA {facts['loa']}",
-        f"units: {units['name']} ({how}), height {_height(units, facts['height'])}",
+        f"units: {units['name']} ({how}), height {height_text(units['name'], units['height_in_units'], facts['height'])}",
         f"seams: {seams['welded']} of {seams['count']} welded, {seams['coincident']} closed by coincident vertices, "
         f"{seams['apart']} apart" + (" (welded)" if facts["welded"] else ""),
         "parts:",

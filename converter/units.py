@@ -40,6 +40,12 @@ def detect_unit(height: float) -> tuple[str, bool]:
     return min(METRES_PER_UNIT, key=miss), False
 
 
+def height_text(unit: str, height_in_units: float, metres: float) -> str:
+    """A height for people to read: in metres, and in the file's unit when that is another."""
+    in_metres = f"{metres:.3f} m"
+    return in_metres if unit == "m" else f"{height_in_units:g} {unit} = {in_metres}"
+
+
 def to_y_up(points: np.ndarray, up: str) -> np.ndarray:
     """Z-up to Y-up keeps the frame right-handed: (x, y, z) -> (x, z, -y)."""
     return points[:, [0, 2, 1]] * np.array([1.0, 1.0, -1.0]) if up == "z" else points

@@ -38,7 +38,9 @@ def test_convert_writes_a_file_and_exits_0(tmp_path, figure):
 def test_verbose_reports_detected_units(tmp_path):
     done = run(require_shared("models", "makehuman", "makehuman.obj"), tmp_path / "m.x3d", "-v")
     assert done.returncode == 0
-    assert "units: dm (detected)" in done.stderr and "1.666 m" in done.stderr
+    assert "poser2hanim: units: dm (detected), height 16.6589 dm = 1.666 m" in done.stderr.splitlines()
+    done = run(require_shared("models", "KoreanCharacter01Jin", "KoreanCharacter01Jin.obj"), tmp_path / "j.x3d", "-v")
+    assert "poser2hanim: units: m (detected), height 1.592 m" in done.stderr.splitlines()
 
 
 def test_schema_option_and_environment(tmp_path, figure, schema_dir):
