@@ -90,6 +90,13 @@ def in_names_of(humanoid: Humanoid, motion: Motion) -> Motion:
     return _renamed(motion, {one: two for two, one in tables.hanim_1_equivalents().items()})
 
 
+def in_hanim_1_names_of(humanoid: Humanoid, motion: Motion) -> Motion:
+    """A motion on the humanoid's joint names, with the joints named as in H-Anim 1.0."""
+    if humanoid.version == "1.0":
+        return motion
+    return _renamed(motion, tables.hanim_1_equivalents())
+
+
 def _renamed(motion: Motion, names: dict[str, str]) -> Motion:
     return dataclasses.replace(motion, interpolators=[
         dataclasses.replace(i, joint=names.get(i.joint, i.joint)) for i in motion.interpolators])
@@ -652,8 +659,7 @@ class Clearance:
 
 def clearance(humanoid: Humanoid, motion: Motion, samples: int = 241) -> Clearance:
     """Sample the played-back salute: tip-to-brow distance, and how deep the hand enters head or torso."""
-    if humanoid.version != "1.0":
-        motion = _renamed(motion, tables.hanim_1_equivalents())
+    motion = in_hanim_1_names_of(humanoid, motion)
     humanoid = in_hanim_1_names(humanoid)
     body = Body.from_humanoid(humanoid)
     obstacles = Obstacles(humanoid, body)

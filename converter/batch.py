@@ -83,7 +83,7 @@ def input_files(paths: list[str | Path]) -> list[str]:
 def stem(path: str | Path) -> str:
     """The file name without its input extension: body.obj.gz -> body."""
     name = Path(path).name
-    suffix = next((s for s in sorted(formats.READERS, key=len, reverse=True) if name.lower().endswith(s)), None)
+    suffix = formats.input_suffix(name)
     return name[: -len(suffix)] if suffix and len(name) > len(suffix) else Path(name).stem
 
 
@@ -177,7 +177,6 @@ def convert_task(task: Task, options: Options) -> Outcome:
         outcome.error = one_line(e) if named else f"{task.source}: {one_line(e)}"
     outcome.seconds = time.perf_counter() - start
     return outcome
-
 
 
 def prepare_output_dir(outdir: str | Path) -> None:

@@ -101,7 +101,7 @@ CONVERSION_OPTIONS = (
     click.option("--name", help="The humanoid's name (default: from the file name)."),
     click.option("--animation", default="salute", show_default=True, metavar="salute|none|FILE.json",
                  help="The motion: the fitted salute, none, or keyframes from a JSON file (see README)."),
-    # jobs.output_formats(), spelt out so that the command line starts without loading the encoders
+    # formats.encodings(), spelt out so that the command line starts without loading the encoders
     click.option("--format", "output_format", type=click.Choice(("x3d", "x3dv", "wrl", "x3dj", "json", "html")),
                  help="The encoding where no file name gives one: OUT - (standard output) of convert, "
                       "every output of batch [default: x3d]."),
@@ -157,13 +157,13 @@ def convert(source, target, report, preview, verbose, quiet, progress, output_fo
     IN - reads standard input; OUT - writes standard output (in --format, default x3d), and only
     once the whole document is made and valid.
     """
-    from .jobs import Extras, format_of, run_conversion
+    from .formats import encoding_of
+    from .jobs import Extras, run_conversion
 
-    fmt = (output_format or "x3d") if target == "-" else format_of(target)
+    fmt = (output_format or "x3d") if target == "-" else encoding_of(target)
     if target != "-" and output_format and output_format != fmt:
         raise click.UsageError(f"--format {output_format} disagrees with OUT's extension .{fmt}")
-    if source == "-" and (sys.stdin is None or sys.stdin.isatty()):
-        raise click.UsageError("IN is - but standard input is a terminal: pipe or redirect an OBJ file into it")
+    _require_piped_stdin(source)
     options = _options(fmt, **settings)
     if progress is None:
         progress = not quiet and _size(source) >= PROGRESS_FROM
@@ -250,8 +250,7 @@ def inspect(source, units, up, part_map, x3d_version, as_json):
     from .inspection import format_text, inspect_figure
     from .pipeline import Options
 
-    if source == "-" and (sys.stdin is None or sys.stdin.isatty()):
-        raise click.UsageError("IN is - but standard input is a terminal: pipe or redirect an OBJ file into it")
+    _require_piped_stdin(source)
     options = Options(units=units, up=up, part_map=part_map, x3d_version=x3d_version)
     facts = _run(lambda: inspect_figure(source, options))
     click.echo(json.dumps(facts, indent=2) if as_json else format_text(facts), nl=as_json)
@@ -372,6 +371,11 @@ def completion(shell):
     from click.shell_completion import get_completion_class
 
     click.echo(get_completion_class(shell)(main, {}, PROG, COMPLETE_VAR).source(), nl=False)
+
+
+def _require_piped_stdin(source: str) -> None:
+    if source == "-" and (sys.stdin is None or sys.stdin.isatty()):
+        raise click.UsageError("IN is - but standard input is a terminal: pipe or redirect an OBJ file into it")
 
 
 def _size(path: str) -> int:

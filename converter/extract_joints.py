@@ -81,9 +81,7 @@ def extract_joints(figure: Figure, r0_fraction: float = R0_FRACTION) -> Skeleton
     for part in figure.parts.values():
         if part.parent is None:
             continue
-        # r0 is the smaller of a fraction of the height and two edges of the child's mesh: on a
-        # dense mesh a fixed fraction would sweep whole rings of faces, and fingers, into S
-        r0 = min(r0_fraction * height, EDGES_PER_R0 * median_edge(figure, part))
+        r0 = seam_r0(figure, part, height, r0_fraction)
         joints[part.name] = _boundary_joint(clouds, part.name, part.parent, part.joint, r0)
         if joints[part.name].radius > FAR_APART_FRACTION * height:
             warnings.append(
@@ -123,6 +121,15 @@ class _Clouds(dict):
     __hash__ = object.__hash__
 
 
+def seam_r0(figure: Figure, part, height: float, r0_fraction: float = R0_FRACTION) -> float:
+    """The r that the search for part's seam with its parent starts from.
+
+    The smaller of a fraction of the (standing) height and two edges of the part's mesh: on a
+    dense mesh a fixed fraction would sweep whole rings of faces, and fingers, into S.
+    """
+    return min(r0_fraction * height, EDGES_PER_R0 * median_edge(figure, part))
+
+
 def rim_vertices(figure: Figure, part) -> np.ndarray:
     """The vertices of the part's open edges: edges that exactly one of its faces uses."""
     mesh = figure.mesh
@@ -142,12 +149,7 @@ def standing_height(figure: Figure, most: int = 200_000) -> float:
     sitting or with raised arms gets the r0 it would get standing (from up to ``most`` faces)."""
     mesh = figure.mesh
     step = max(1, mesh.face_count // most)
-    corners, sizes = mesh.corners(np.arange(0, mesh.face_count, step))
-    if not len(sizes):
-        return figure.height
-    first = np.repeat(np.cumsum(sizes) - sizes, sizes - 2)
-    fan = np.arange(len(first)) - np.repeat(np.cumsum(sizes - 2) - (sizes - 2), sizes - 2)
-    a, b, c = (mesh.vertices[mesh.corner_vertex[corners[first + k]]] for k in (0, fan + 1, fan + 2))
+    a, b, c = mesh.vertices[mesh.triangles(np.arange(0, mesh.face_count, step))].transpose(1, 0, 2)
     area = 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1).sum() * step
     return HEIGHT_PER_ROOT_AREA * float(np.sqrt(area)) if area > 0 else figure.height
 
@@ -169,9 +171,10 @@ def boundary_set(child: _PartCloud, parent: _PartCloud, r0: float, child_rim: _P
     """The points of S, for the smallest r = r0 * 2^k that makes S non-empty, and that r.
 
     Where the seam can be told by the mesh alone, S keeps to it, so that posing a figure cannot
-    change its joints: a welded seam's S is the vertices both parts share (the limit of S as r
-    shrinks), and otherwise S takes only vertices on the rims of the parts (edges that one face
-    of the part alone uses), which is where one part is cut from the other.  A limb posed into
+    change its joints: a seam closed by coincident vertices gives them (the limit of S as r
+    shrinks; a welded seam, whose parts share the vertices, _boundary_joint reads from the faces
+    before any search), and otherwise S takes only vertices on the rims of the parts (edges that
+    one face of the part alone uses), which is where one part is cut from the other.  A limb posed into
     the body (a thigh raised against the belly) then adds no contacts to S.  Only when neither
     finds a seam does S take any vertex within r.
     """

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .extract_joints import R0_FRACTION, WELD_TOLERANCE
+from .extract_joints import WELD_TOLERANCE, seam_r0, standing_height, welded_vertices
 from .jobs import STDIN_NAME, STDIO, readable
 from .map_parts import group_part, part_map, shorten
 from .model import Figure
@@ -70,13 +70,14 @@ def seam_welds(figure: Figure) -> dict[str, dict]:
     seam), and the child's other vertices that lie where a parent vertex lies (coincident
     duplicates: closed, but not welded)."""
     vertices = figure.mesh.vertices
-    tolerance = WELD_TOLERANCE * R0_FRACTION * figure.height  # as extract_joints tells one place
+    height = standing_height(figure)
     seams = {}
     for part in figure.parts.values():
         if part.parent is None:
             continue
+        tolerance = WELD_TOLERANCE * seam_r0(figure, part, height)  # as extract_joints tells one place
         parent = figure.parts[part.parent].vertices
-        shared = np.intersect1d(part.vertices, parent, assume_unique=True)
+        shared = welded_vertices(figure, part.name, part.parent)
         own = np.setdiff1d(part.vertices, shared, assume_unique=True)
         others = np.setdiff1d(parent, shared, assume_unique=True)
         coincident = 0

@@ -35,17 +35,6 @@ class Extras:
         return [p for p in (self.report, self.preview) if p is not None]
 
 
-def output_formats() -> list[str]:
-    """The encodings by their file extension, without the dot: x3d, x3dv, wrl, ..."""
-    return [suffix.lstrip(".") for suffix in formats.ENCODERS]
-
-
-def format_of(path: str | Path) -> str | None:
-    """The encoding a file name asks for (x3d, x3dv, ...), or None."""
-    name = str(path).lower()
-    return next((f for f in sorted(output_formats(), key=len, reverse=True) if name.endswith(f".{f}")), None)
-
-
 def run_conversion(source: str, target: str, options: Options, fmt: str = "x3d", extras: Extras | None = None,
                    progress: Callable[[str], None] | None = None) -> Result:
     """Convert source ('-': standard input) into target ('-': standard output, in format fmt),

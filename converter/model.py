@@ -48,6 +48,15 @@ class Mesh:
         offsets = np.cumsum(sizes) - sizes
         return np.repeat(starts - offsets, sizes) + np.arange(int(sizes.sum())), sizes
 
+    def triangles(self, faces: np.ndarray) -> np.ndarray:
+        """The vertex indices (T x 3) of the given faces, each polygon split into a fan."""
+        starts = self.face_start[faces]
+        fans = np.maximum(self.face_start[faces + 1] - starts - 2, 0)
+        first = np.repeat(starts, fans)
+        # the k-th triangle of a fan takes the corners 0, k + 1 and k + 2 of its face
+        k = np.arange(int(fans.sum())) - np.repeat(np.cumsum(fans) - fans, fans)
+        return self.corner_vertex[np.stack([first, first + k + 1, first + k + 2], axis=1)]
+
 
 @dataclass
 class Part:
@@ -89,6 +98,13 @@ class Figure:
 
     def children(self, part: str) -> list[str]:
         return [p.name for p in self.parts.values() if p.parent == part]
+
+    def face_parts(self) -> np.ndarray:
+        """For each face, the index (in parts' order) of the part it belongs to, or -1."""
+        owner = np.full(self.mesh.face_count, -1, dtype=np.int64)
+        for index, part in enumerate(self.parts.values()):
+            owner[part.faces] = index
+        return owner
 
 
 @dataclass
@@ -187,10 +203,14 @@ class Humanoid:
         return [s for seg in self.segments for s in seg.sites]
 
 
+MAX_INFLUENCES = 4  # joints weighing one skin vertex at the most: what real-time skinning takes
+
+
 @dataclass
 class Skin:
     """One mesh over the whole body, in the humanoid's frame, and how much each joint moves
-    each of its vertices: joint -> (vertex indices, weights); a vertex's weights sum to 1."""
+    each of its vertices: joint -> (vertex indices, weights); a vertex's weights sum to 1, and
+    at most MAX_INFLUENCES joints weigh one vertex."""
 
     geometry: Geometry
     weights: dict[str, tuple[np.ndarray, np.ndarray]]

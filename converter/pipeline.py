@@ -138,7 +138,11 @@ def build(source: str | Path, options: Options, clock: _Clock | None = None) -> 
     # big arrays, mostly without the GIL) while the motion is solved (Python, holding it)
     document = _Background(write_x3d, humanoid, None, options.x3d_version, None, {"source": Path(source).name})
     clock.start("animate")
-    motion = animate(humanoid, animation)
+    try:
+        motion = animate(humanoid, animation)
+    except BaseException:
+        document.join()  # no writer left running behind the error (batch workers go on to the next file)
+        raise
     clock.start("write")
     tree = document.result()
     if motion is not None:
@@ -207,6 +211,9 @@ class _Background:
             self._value = function(*args)
         except BaseException as e:  # handed to the caller in result()
             self._error = e
+
+    def join(self) -> None:
+        self._thread.join()
 
     def result(self):
         self._thread.join()

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import ConversionError
-from .model import Figure, Mesh, Skeleton
+from .model import Figure, Skeleton
 from .pipeline import Result, write_atomically
 
 PREVIEW_SIZE = (1200, 900)  # pixels: two views of a standing figure side by side
@@ -35,17 +35,6 @@ def require_matplotlib() -> None:
         raise ConversionError(f"--preview needs matplotlib, an optional extra: {INSTALL_HINT}") from None
 
 
-def triangles(mesh: Mesh, faces: np.ndarray) -> np.ndarray:
-    """The vertex indices (T x 3) of the given faces, each polygon split into a fan."""
-    starts = mesh.face_start[faces]
-    fans = np.maximum(mesh.face_start[faces + 1] - starts - 2, 0)
-    first = np.repeat(starts, fans)
-    # the k-th triangle of a fan takes the corners 0, k + 1 and k + 2 of its face
-    k = np.arange(int(fans.sum())) - np.repeat(np.cumsum(fans) - fans, fans)
-    corners = np.stack([first, first + k + 1, first + k + 2], axis=1)
-    return mesh.corner_vertex[corners]
-
-
 def bones(figure: Figure, skeleton: Skeleton) -> np.ndarray:
     """Line segments (B x 2 x 3): each joint to its parent's, and each end site to its joint."""
     joints = skeleton.joints
@@ -64,7 +53,7 @@ def render_preview(result: Result, size: tuple[int, int] = PREVIEW_SIZE, title: 
 
     figure, skeleton = result.figure, result.skeleton
     faces = np.concatenate([p.faces for p in figure.parts.values()])
-    shell = figure.mesh.vertices[triangles(figure.mesh, faces)]
+    shell = figure.mesh.vertices[figure.mesh.triangles(faces)]
     lines = bones(figure, skeleton)
     centres = np.array([j.centre for j in skeleton.joints.values()])
     trusted = np.array([j.confidence >= LOW_CONFIDENCE for j in skeleton.joints.values()])

@@ -41,7 +41,7 @@ def place(figure: Figure, skeleton: Skeleton, rest_pose: str = "as-is") -> tuple
     angle, warnings = facing_turn(figure, skeleton)
     figure, skeleton = moved(figure, skeleton, homogeneous(_about_up(angle), np.zeros(3)))
     modelled_ground = ground_point(figure, skeleton)
-    modelled = figure.mesh.vertices - modelled_ground
+    modelled = np.array([figure.mesh.vertices.min(axis=0), figure.mesh.vertices.max(axis=0)]) - modelled_ground
     if rest_pose != "as-is":
         figure, skeleton = unposed(figure, skeleton, rest_pose)
     ground = ground_point(figure, skeleton)
@@ -50,8 +50,7 @@ def place(figure: Figure, skeleton: Skeleton, rest_pose: str = "as-is") -> tuple
         return figure, dataclasses.replace(skeleton, warnings=skeleton.warnings + warnings)
     # the posture shown from the rest pose stands where the modelled figure stood
     return figure, dataclasses.replace(skeleton, warnings=skeleton.warnings + warnings,
-                                       posture_shift=ground - modelled_ground,
-                                       posture_bounds=np.array([modelled.min(axis=0), modelled.max(axis=0)]))
+                                       posture_shift=ground - modelled_ground, posture_bounds=modelled)
 
 
 # Facing and ground
@@ -128,14 +127,15 @@ def unposed(figure: Figure, skeleton: Skeleton, rest_pose: str) -> tuple[Figure,
     world = segment_rotations(body, rest_pose)
     motions = _unposing(body, world)
     rest = dataclasses.replace(figure, mesh=move_mesh(figure, body, motions))
-    apply = lambda i, points: points @ motions[i, :3, :3].T + motions[i, :3, 3]  # noqa: E731
-    parts = list(figure.parts)
-    joints = {name: dataclasses.replace(joint, centre=apply(parts.index(name), joint.centre),
-                                        boundary=None if joint.boundary is None else apply(parts.index(name), joint.boundary))
+    index = {name: i for i, name in enumerate(figure.parts)}
+    apply = lambda part, points: points @ motions[index[part], :3, :3].T + motions[index[part], :3, 3]  # noqa: E731
+    joints = {name: dataclasses.replace(joint, centre=apply(name, joint.centre),
+                                        boundary=None if joint.boundary is None else apply(name, joint.boundary))
               for name, joint in skeleton.joints.items()}
-    sites = [dataclasses.replace(s, position=apply(parts.index(s.part), s.position)) for s in skeleton.sites]
+    sites = [dataclasses.replace(s, position=apply(s.part, s.position)) for s in skeleton.sites]
     posture = {body.names[i]: world[i] for i in range(body.size)}
-    return rest, dataclasses.replace(skeleton, root=apply(0, skeleton.root), joints=joints, sites=sites, posture=posture)
+    root = next(iter(figure.parts))  # parents come first: the root part
+    return rest, dataclasses.replace(skeleton, root=apply(root, skeleton.root), joints=joints, sites=sites, posture=posture)
 
 
 def _unposing(body: Body, world: np.ndarray) -> np.ndarray:

@@ -27,10 +27,8 @@ def move_mesh(figure: Figure, body: Body, motions: np.ndarray) -> Mesh:
     """The mesh with each part's vertices and normals moved by its joint's 4x4 motion."""
     depth = _depths(body)
     mesh = figure.mesh
-    face_joint = np.empty(mesh.face_count, dtype=np.int64)
-    for part in figure.parts.values():
-        face_joint[part.faces] = body.index[part.joint]
-    corner_joint = np.repeat(face_joint, mesh.face_sizes())
+    part_joint = np.array([body.index[p.joint] for p in figure.parts.values()])
+    corner_joint = np.repeat(part_joint[figure.face_parts()], mesh.face_sizes())
     vertex_joint = _deepest_owner(mesh.corner_vertex, corner_joint, depth, len(mesh.vertices))
     vertices = np.einsum("nij,nj->ni", motions[vertex_joint, :3, :3], mesh.vertices) + motions[vertex_joint, :3, 3]
     normals = mesh.normals

@@ -20,9 +20,8 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from .extract_joints import median_edge
-from .model import Figure, Part, Skeleton
+from .model import MAX_INFLUENCES, Figure, Part, Skeleton
 
-MAX_INFLUENCES = 4  # joints weighing one vertex: what real-time skinning takes
 BAND = 0.2  # the blend's reach on either side of a seam, as a fraction of the child part's reach
 EDGES_PER_BAND = 3  # and at least this many median edges of the coarser of the two parts
 SEAM_SHARE = 0.5  # the other side's weight on a vertex lying on the seam; the most other sides get
@@ -64,9 +63,7 @@ def vertex_owners(figure: Figure) -> np.ndarray:
 def _vertex_parts(figure: Figure) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Each (vertex, part) that a face corner joins, sorted by vertex, with its count of corners."""
     mesh, parts = figure.mesh, list(figure.parts.values())
-    face_part = np.full(mesh.face_count, -1, dtype=np.int64)
-    for index, part in enumerate(parts):
-        face_part[part.faces] = index
+    face_part = figure.face_parts()
     faces = np.flatnonzero(face_part >= 0)
     corners, sizes = mesh.corners(faces)
     keys = mesh.corner_vertex[corners].astype(np.int64) * len(parts) + np.repeat(face_part[faces], sizes)

@@ -18,7 +18,7 @@ from lxml import etree
 
 from . import tables
 from .errors import ConversionError
-from .model import Geometry, Humanoid, Skin
+from .model import MAX_INFLUENCES, Geometry, Humanoid, Skin
 
 SCHEMA_ENV = "POSER2HANIM_SCHEMA_DIR"
 BOUNDS_MARGIN = 0.05  # joints may lie this fraction of the figure's size outside its geometry
@@ -170,7 +170,7 @@ def _shortened(root: etree._Element, active: bool):
 
 def check_arrays(root: etree._Element) -> list[Problem]:
     """Every IndexedFaceSet's arrays: numbers all through, whole items, indices in range,
-    index lists that match the coordinate index face for face."""
+    index lists that match the coordinate index face for face; and the skins' weights."""
     problems = []
     defined = {e.get("DEF"): e for e in root.iter() if isinstance(e.tag, str) and e.get("DEF")}
     for faces in root.iter("IndexedFaceSet"):
@@ -201,6 +201,8 @@ def check_arrays(root: etree._Element) -> list[Problem]:
                 problems.append(Problem(f"{field} does not match coordIndex face for face", line))
             else:
                 problems += _check_index(index, counts.get(node), field, line)
+    for humanoid in root.iter("HAnimHumanoid"):
+        problems += _check_skin(humanoid, defined)
     return problems
 
 
@@ -216,7 +218,6 @@ def check_geometry(humanoid: Humanoid) -> list[Problem]:
 
 
 WEIGHT_TOLERANCE = 1e-4  # the written weights keep 6 decimals
-MAX_INFLUENCES = 4
 
 
 def _check_weights(skin: Skin) -> list[Problem]:
@@ -317,18 +318,19 @@ def _check_humanoid(humanoid: etree._Element, bounds: np.ndarray | None) -> list
     problems += _check_hierarchy(humanoid, defined["HAnimJoint"], standard)
     problems += _check_use_lists(humanoid, defined)
     problems += _check_centres(humanoid, defined["HAnimJoint"], bounds)
-    problems += _check_skin(humanoid, defined["HAnimJoint"])
     return problems
 
 
-def _check_skin(humanoid: etree._Element, joints: list) -> list[Problem]:
-    """Each joint's skinCoordIndex lies within the skinCoord points, one skinCoordWeight per index."""
-    weighted = [j for j in joints if j.get("skinCoordIndex") is not None or j.get("skinCoordWeight") is not None]
+def _check_skin(humanoid: etree._Element, defined: dict[str, etree._Element]) -> list[Problem]:
+    """Each joint's skinCoordIndex lies within the skinCoord points, one skinCoordWeight per index
+    (check_geometry checks the same of the arrays a conversion writes)."""
+    weighted = [j for j in humanoid.iter("HAnimJoint") if j.get("USE") is None
+                and (j.get("skinCoordIndex") is not None or j.get("skinCoordWeight") is not None)]
     if not weighted:
         return []
     coordinate = next((e for e in humanoid.iterchildren() if e.get("containerField") == "skinCoord"), None)
     if coordinate is not None and coordinate.get("USE"):
-        coordinate = next((e for e in humanoid.getroottree().iter(coordinate.tag) if e.get("DEF") == coordinate.get("USE")), None)
+        coordinate = defined.get(coordinate.get("USE"))
     points = _numbers(coordinate.get("point", "")) if coordinate is not None else None
     if points is None:
         return [Problem("joints carry skinCoordIndex but the humanoid has no skinCoord points", _line(humanoid))]

@@ -79,7 +79,7 @@ def test_usage_errors_exit_2(args):
 
 def test_format_choices_are_the_encoders():
     from converter.cli import convert
-    from converter.jobs import output_formats
+    from converter.formats import encodings
 
     option = next(p for p in convert.params if p.name == "output_format")
-    assert list(option.type.choices) == output_formats()
+    assert list(option.type.choices) == encodings()

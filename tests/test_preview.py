@@ -58,14 +58,13 @@ def test_preview_shows_both_views(tmp_path):
         assert red[:, half].sum() > 100 and blue[:, half].sum() > 100, "the skeleton over it"
 
 
-def test_render_is_vectorised_over_faces():
+def test_faces_fan_into_triangles():
     from converter.model import Mesh
-    from converter.preview import triangles
 
     # a triangle, a quad and a pentagon: 1 + 2 + 3 triangles, fanned from each face's first corner
     mesh = Mesh("t", np.zeros((12, 3)), np.array([0, 3, 7, 12]), np.arange(12), np.zeros(3, dtype=int), [("hip",)], [1])
-    assert triangles(mesh, np.arange(3)).tolist() == [[0, 1, 2], [3, 4, 5], [3, 5, 6], [7, 8, 9], [7, 9, 10], [7, 10, 11]]
-    assert triangles(mesh, np.array([2])).tolist() == [[7, 8, 9], [7, 9, 10], [7, 10, 11]]
+    assert mesh.triangles(np.arange(3)).tolist() == [[0, 1, 2], [3, 4, 5], [3, 5, 6], [7, 8, 9], [7, 9, 10], [7, 10, 11]]
+    assert mesh.triangles(np.array([2])).tolist() == [[7, 8, 9], [7, 9, 10], [7, 10, 11]]
 
 
 def without_matplotlib(*args, **kwargs) -> subprocess.CompletedProcess:

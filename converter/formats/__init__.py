@@ -33,6 +33,22 @@ def _suffix(path: str | Path, table: dict) -> str | None:
     return next((s for s in sorted(table, key=len, reverse=True) if name.endswith(s)), None)
 
 
+def input_suffix(path: str | Path) -> str | None:
+    """The reader's extension a file name ends in (.obj, .obj.gz), or None."""
+    return _suffix(path, READERS)
+
+
+def encodings() -> list[str]:
+    """The output encodings by their file extension, without the dot: x3d, x3dv, wrl, ..."""
+    return [suffix.lstrip(".") for suffix in ENCODERS]
+
+
+def encoding_of(path: str | Path) -> str | None:
+    """The encoding a file name asks for (x3d, x3dv, ...), or None."""
+    suffix = _suffix(path, ENCODERS)
+    return suffix.lstrip(".") if suffix else None
+
+
 def reader_for(path: str | Path) -> Callable | None:
     suffix = _suffix(path, READERS)
     return READERS[suffix] if suffix else None

@@ -14,6 +14,8 @@ import html
 
 from lxml import etree
 
+from . import typed
+
 XITE_URL = "https://cdn.jsdelivr.net/npm/x_ite@15.0.1/dist/x_ite.min.js"
 # X3D elements that HTML knows as void elements: HTML reads them without an end tag, and an end tag is an error
 VOID = frozenset({"meta"})
@@ -50,7 +52,7 @@ def element_html(element: etree._Element, depth: int = 0) -> list[str]:
     pad = " " * depth
     attributes = "".join(f' {key}="{html.escape(value)}"' for key, value in element.attrib.items()
                          if not key.startswith("{"))
-    children = [child for child in element if isinstance(child.tag, str)]
+    children = typed.elements(element)
     if not children:
         end = "" if element.tag in VOID else f"</{element.tag}>"
         return [f"{pad}<{element.tag}{attributes}>{end}\n"]
