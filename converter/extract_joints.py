@@ -7,8 +7,11 @@ empty.  The centre is the mean of S.  Nearest-neighbour queries use one
 KD-tree per part.
 
 Where the paper leaves room, the choices aim at joints that stay put when the figure is
-posed (boundary_set): welded seams give S exactly, rims narrow it, r0 comes from the surface
-area rather than the height the posture gives, and r grows until S has a few points.
+posed (boundary_set): welded seams give S exactly, a loop of open edges where one part was cut
+from the other gives it whole, r0 comes from the surface area rather than the height the posture
+gives, and r grows until S has a few points.  Where parts are not joined, a part marked with a
+centre_from in poser-parts.tsv (the upper arm, the thigh) takes the centre of its own near end
+instead (limb_end_centre), which moves with the part however the figure is posed.
 """
 
 from __future__ import annotations
@@ -18,6 +21,8 @@ import functools
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from .model import Figure, Joint, Site, Skeleton
@@ -32,6 +37,9 @@ ENOUGH_POINTS = 10
 EDGES_PER_R0 = 2.0  # r0 is at most this many of the child's median edge lengths
 MAX_CELL_REACH = 2  # beyond this many cells around, growing the filled cells costs more than it saves
 WELD_TOLERANCE = 1e-6  # vertices of two parts this fraction of r0 apart are one welded vertex
+RIM_REACH = 1  # a loop of open edges is a seam when it lies as near the other part as S does
+END_DEPTH = 2.0  # a limb's end: the points this many of its radii from its tip
+AXIS_DEPTH = 0.8  # a hip's centre lies this many of the thigh's radii below its top (bench/accuracy.py: 0.6-1.0)
 FAR_APART_FRACTION = 0.08  # beyond this r the parts hardly touch: say so
 
 
@@ -113,10 +121,9 @@ class _Clouds(dict):
         return cloud
 
     @functools.lru_cache(maxsize=None)
-    def rim(self, name: str) -> _PartCloud | None:
-        """The part's vertices on edges that only one of its faces uses (None for a closed part)."""
-        points = self.figure.mesh.vertices[rim_vertices(self.figure, self.figure.parts[name])]
-        return _PartCloud.of(points, self.cell, self.origin) if len(points) else None
+    def loops(self, name: str) -> list[np.ndarray]:
+        """The positions of each loop of the part's open edges."""
+        return [self.figure.mesh.vertices[loop] for loop in rim_loops(self.figure, self.figure.parts[name])]
 
     __hash__ = object.__hash__
 
@@ -130,8 +137,8 @@ def seam_r0(figure: Figure, part, height: float, r0_fraction: float = R0_FRACTIO
     return min(r0_fraction * height, EDGES_PER_R0 * median_edge(figure, part))
 
 
-def rim_vertices(figure: Figure, part) -> np.ndarray:
-    """The vertices of the part's open edges: edges that exactly one of its faces uses."""
+def rim_edges(figure: Figure, part) -> np.ndarray:
+    """The part's open edges (E x 2 vertex indices): edges that exactly one of its faces uses."""
     mesh = figure.mesh
     corners, sizes = mesh.corners(part.faces)
     here = mesh.corner_vertex[corners].astype(np.int64)
@@ -141,7 +148,21 @@ def rim_vertices(figure: Figure, part) -> np.ndarray:
     edges = np.sort(np.c_[here, after], axis=1)
     keys, counts = np.unique(edges[:, 0] * len(mesh.vertices) + edges[:, 1], return_counts=True)
     single = keys[counts == 1]
-    return np.unique(np.r_[single // len(mesh.vertices), single % len(mesh.vertices)])
+    return np.c_[single // len(mesh.vertices), single % len(mesh.vertices)]
+
+
+def rim_loops(figure: Figure, part) -> list[np.ndarray]:
+    """The part's open edges joined into loops (each the vertex indices of one connected run):
+    where a part was cut from its neighbours, each cut leaves one loop."""
+    edges = rim_edges(figure, part)
+    if not len(edges):
+        return []
+    vertices, ends = np.unique(edges, return_inverse=True)
+    ends = ends.reshape(-1, 2)
+    graph = coo_matrix((np.ones(len(ends)), (ends[:, 0], ends[:, 1])), shape=(len(vertices),) * 2)
+    count, labels = connected_components(graph, directed=False)
+    order = np.argsort(labels, kind="stable")
+    return np.split(vertices[order], np.cumsum(np.bincount(labels, minlength=count))[:-1])
 
 
 def standing_height(figure: Figure, most: int = 200_000) -> float:
@@ -166,39 +187,52 @@ def median_edge(figure: Figure, part, most: int = 4096) -> float:
     return float(np.median(lengths)) if len(lengths) else np.inf
 
 
-def boundary_set(child: _PartCloud, parent: _PartCloud, r0: float, child_rim: _PartCloud | None = None,
-                 parent_rim: _PartCloud | None = None) -> tuple[np.ndarray, float]:
-    """The points of S, for the smallest r = r0 * 2^k that makes S non-empty, and that r.
+def boundary_set(child: _PartCloud, parent: _PartCloud, r0: float, child_loops: list[np.ndarray] = (),
+                 parent_loops: list[np.ndarray] = ()) -> tuple[np.ndarray, float, bool]:
+    """The points of S, for the smallest r = r0 * 2^k that makes S non-empty, that r, and whether
+    coincident vertices close the seam.
 
     Where the seam can be told by the mesh alone, S keeps to it, so that posing a figure cannot
     change its joints: a seam closed by coincident vertices gives them (the limit of S as r
     shrinks; a welded seam, whose parts share the vertices, _boundary_joint reads from the faces
-    before any search), and otherwise S takes only vertices on the rims of the parts (edges that
-    one face of the part alone uses), which is where one part is cut from the other.  A limb posed into
-    the body (a thigh raised against the belly) then adds no contacts to S.  Only when neither
-    finds a seam does S take any vertex within r.
+    before any search), and otherwise S is the loop of open edges where one part was cut from the
+    other (seam_loops).  A limb posed into the body (a thigh raised against the belly) then adds
+    no contacts to S.  Only when neither finds a seam does S take any vertex within r.
     """
     shared = _distinct_rows(_near(child, parent, r0 * WELD_TOLERANCE))
     if len(shared) >= MIN_POINTS:
-        return shared, r0
-    if child_rim is not None and parent_rim is not None:
-        points, r = _growing(lambda r: np.r_[_near(child_rim, parent, r), _near(parent_rim, child, r)], r0,
-                             FAR_APART_FRACTION / R0_FRACTION * r0, stop_empty=True)
+        return shared, r0, True
+    anywhere = _growing(lambda r: np.r_[_near(child, parent, r), _near(parent, child, r)], r0,
+                        FAR_APART_FRACTION / R0_FRACTION * r0, ENOUGH_POINTS)
+    reach = RIM_REACH * anywhere[1]
+    loops = seam_loops(child_loops, parent, reach) + seam_loops(parent_loops, child, reach)
+    if loops:
+        points = _distinct_rows(np.concatenate(loops))
         if len(points) >= MIN_POINTS:
-            return points, r
-    return _growing(lambda r: np.r_[_near(child, parent, r), _near(parent, child, r)], r0,
-                    FAR_APART_FRACTION / R0_FRACTION * r0, ENOUGH_POINTS)
+            return points, anywhere[1], False
+    return *anywhere, False
 
 
-def _growing(find, r0: float, largest: float = np.inf, enough: int = 1,
-             stop_empty: bool = False) -> tuple[np.ndarray, float]:
+def seam_loops(loops: list[np.ndarray], other: _PartCloud, reach: float) -> list[np.ndarray]:
+    """Of a part's loops of open edges, the one nearest the other part, if it lies within reach.
+
+    A whole loop, not the points of it that happen to lie near the other part: its centre is
+    the centre of the cut, where a part of the loop would pull the centre to one side."""
+    if not loops:
+        return []
+    distances = [float(np.median(other.tree.query(loop, workers=-1)[0])) for loop in loops]
+    best = int(np.argmin(distances))
+    return [loops[best]] if distances[best] <= reach else []
+
+
+def _growing(find, r0: float, largest: float = np.inf, enough: int = 1) -> tuple[np.ndarray, float]:
     """find(r) for r = r0, 2 r0, 4 r0 ... until it finds enough points; past largest, any point
-    will do, and with stop_empty none either."""
+    will do."""
     r = r0
     while True:
         # a welded seam vertex is in both parts, and an unwelded one has a twin: count each place once
         points = _distinct_rows(find(r))
-        if len(points) >= enough or (r > largest and (len(points) or stop_empty)):
+        if len(points) >= enough or (r > largest and len(points)):
             return points, r
         r *= 2
 
@@ -235,11 +269,66 @@ def _boundary_joint(clouds: _Clouds, child: str, parent: str, name: str, r0: flo
     # a welded seam is told by the faces alone, and its S is the vertices both parts share: no
     # search, and no KD-tree, is needed
     points, r = _distinct_rows(clouds.figure.mesh.vertices[welded_vertices(clouds.figure, child, parent)]), r0
-    if len(points) < MIN_POINTS:
-        points, r = boundary_set(clouds[child], clouds[parent], r0, clouds.rim(child), clouds.rim(parent))
+    closed = len(points) >= MIN_POINTS
+    if not closed:
+        points, r, closed = boundary_set(clouds[child], clouds[parent], r0, clouds.loops(child), clouds.loops(parent))
     shape, confidence = judge_boundary(points, r, r0)
-    return Joint(part=child, name=name, centre=points.mean(axis=0), radius=r, boundary_size=len(points),
-                 method="boundary", shape=shape, confidence=confidence, boundary=points)
+    centre, method = points.mean(axis=0), "boundary"
+    how = clouds.figure.parts[child].centre_from
+    if not closed and how != "seam":
+        end = limb_end_centre(clouds[child].points, _near_end(clouds, child, centre), how)
+        if end is not None:
+            centre, method = end, how
+    return Joint(part=child, name=name, centre=centre, radius=r, boundary_size=len(points),
+                 method=method, shape=shape, confidence=confidence, boundary=points)
+
+
+def _near_end(clouds: _Clouds, child: str, seam: np.ndarray) -> np.ndarray:
+    """A point beyond the part's near end: away from the parts it carries, which hang from its
+    far end in any posture, or else toward its seam."""
+    below = [p.name for p in clouds.figure.parts.values() if p.parent == child]
+    if not below:
+        return seam
+    middle = clouds[child].points.mean(axis=0)
+    return 2 * middle - np.mean([clouds[name].points.mean(axis=0) for name in below], axis=0)
+
+
+def limb_end_centre(points: np.ndarray, near: np.ndarray, how: str) -> np.ndarray | None:
+    """The centre of a limb's end nearer ``near``, from the limb alone: 'sphere', the centre of
+    the sphere that best fits the points within END_DEPTH of the limb's radii from that end; 'axis',
+    the point on the limb's principal axis AXIS_DEPTH radii in from the end.
+
+    The head of a long bone turns in its socket about a centre inside the limb, not on the seam.
+    Taken from the limb alone, the centre moves with the limb: a posed limb gives the centre the
+    unposed one does, where the seam between parts that are not joined shifts as they turn
+    against each other.  None when the points fix no sphere.
+    """
+    middle = points.mean(axis=0)
+    axis = np.linalg.svd(points - middle, full_matrices=False)[2][0]
+    if np.dot(near - middle, axis) < 0:
+        axis = -axis
+    along = (points - middle) @ axis
+    radius = float(np.median(np.linalg.norm(points - middle - np.outer(along, axis), axis=1)))
+    if how == "axis":
+        return middle + (along.max() - AXIS_DEPTH * radius) * axis
+    end = points[along > along.max() - END_DEPTH * radius]
+    centre = fitted_sphere(end)
+    # a flat end fits a sphere far beyond the limb: no ball to go by
+    if centre is None or np.linalg.norm(centre - end.mean(axis=0)) > END_DEPTH * radius:
+        return None
+    return centre
+
+
+def fitted_sphere(points: np.ndarray) -> np.ndarray | None:
+    """The centre of the least-squares sphere through the points (|p - c|^2 = R^2 is linear in c
+    and R^2 - |c|^2), or None when they fix none."""
+    if len(points) < 4:
+        return None
+    offset = points.mean(axis=0)
+    local = points - offset
+    design = np.c_[2 * local, np.ones(len(local))]
+    solution, _, rank, _ = np.linalg.lstsq(design, np.einsum("ij,ij->i", local, local), rcond=None)
+    return solution[:3] + offset if rank == 4 else None
 
 
 def judge_boundary(points: np.ndarray, r: float, r0: float) -> tuple[str, float]:

@@ -66,9 +66,13 @@ def _apply_overrides(parts, aliases, path: Path, version: str) -> None:
         parent = row.get("parent", base.parent if base else None)
         if parent is not None and parent not in parts:
             raise ConversionError(f"part {name!r}: parent {parent!r} is no part", str(path))
+        centre_from = row.get("centre_from", base.centre_from if base else "seam")
+        if centre_from not in tables.CENTRE_SOURCES:
+            raise ConversionError(f"part {name!r}: centre_from must be one of {', '.join(tables.CENTRE_SOURCES)}",
+                                  str(path))
         parts[name] = tables.PartDef(
             name, parent, joint, bool(row.get("spine", base.spine if base else False)),
-            row.get("end_site", base.end_site if base else None),
+            row.get("end_site", base.end_site if base else None), centre_from,
         )
 
 
@@ -203,6 +207,7 @@ def _build_parts(mesh: Mesh, mapping: PartMap, names: list[str], face_code: np.n
             vertices=_face_vertices(mesh, faces),
             groups=sorted({" ".join(mesh.group_names[g]) for g in groups_of[i]}),
             spine=definition.spine,
+            centre_from=definition.centre_from,
             line=min(mesh.group_lines[g] for g in groups_of[i]),
         )
     # a part ends its limb unless the limb goes on: some part below it has an end site of its own

@@ -70,6 +70,7 @@ class Part:
     groups: list[str]
     end_site: str | None = None
     spine: bool = False
+    centre_from: str = "seam"  # or where an unwelded joint's centre lies in the part's near end (limb_end_centre)
     line: int | None = None
 
 

@@ -17,7 +17,7 @@ from .model import Skeleton
 from .pipeline import Result, write_atomically
 
 REPORT_FORMATS = (".json", ".csv")
-COLUMNS = ("joint", "part", "x", "y", "z", "r", "S", "shape", "confidence")
+COLUMNS = ("joint", "part", "x", "y", "z", "r", "S", "shape", "confidence", "method")
 FRAME = "metres, Y up, facing +Z, origin on the ground between the feet"
 
 
@@ -34,6 +34,7 @@ def joint_rows(skeleton: Skeleton) -> list[dict]:
             "S": int(joint.boundary_size),
             "shape": joint.shape,
             "confidence": float(joint.confidence),
+            "method": joint.method,
         }
         for joint in skeleton.joints.values()
     ]

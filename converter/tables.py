@@ -101,6 +101,10 @@ class PartDef:
     joint: str
     spine: bool
     end_site: str | None
+    centre_from: str = "seam"
+
+
+CENTRE_SOURCES = ("seam", "sphere", "axis")  # where a part's joint centre may come from (poser-parts.tsv, centre_from)
 
 
 @functools.lru_cache(maxsize=None)
@@ -113,6 +117,7 @@ def poser_parts(version: str) -> dict[str, PartDef]:
             row["joint" + suffix],
             row["spine"] == "spine",
             row["end_site" + suffix] or None,
+            row["centre_from"] or "seam",
         )
         for row in read_table("poser-parts.tsv")
     }

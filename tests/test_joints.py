@@ -10,7 +10,7 @@ import pytest
 
 from conftest import joint_errors, require_shared, sample_figure, sample_names, shared_figure, shared_models
 from converter.errors import ConversionError
-from converter.extract_joints import extract_joints
+from converter.extract_joints import AXIS_DEPTH, extract_joints, limb_end_centre
 from converter.formats import obj
 from converter.map_parts import map_parts
 from converter.units import METRES_PER_UNIT, detect_unit, to_metres
@@ -61,6 +61,40 @@ def test_welded_and_unwelded_samples_agree():
     _, b = skeleton_of(unwelded.obj)
     gaps = [np.linalg.norm(a.joints[p].centre * scale - b.joints[p].centre) / unwelded.height * 100 for p in b.joints]
     assert max(gaps) < 0.5
+
+
+def test_a_far_loop_of_open_edges_is_no_seam():
+    """Ga's forearm is open only at the wrist, and its closed top sinks into the upper arm: the
+    wrist's loop, a tenth of the height from the elbow, must not stand in for the elbow's seam."""
+    figure = shared_figure("KoreanCharacter06Ga")
+    _, skeleton = skeleton_of(figure.obj)
+    errors = joint_errors(figure, skeleton)
+    assert errors["lForeArm"] < 0.5 and errors["rForeArm"] < 0.5, (errors["lForeArm"], errors["rForeArm"])
+
+
+def _capsule(rng, radius=1.0, length=6.0):
+    """Points on a cylinder along +Y closed at its top by a hemisphere centred at (0, length, 0)."""
+    directions = rng.normal(size=(4000, 3))
+    directions /= np.linalg.norm(directions, axis=1)[:, None]
+    dome = directions[directions[:, 1] > 0] * radius + [0, length, 0]
+    along, around = rng.uniform(0, length, 3000), rng.uniform(0, 2 * np.pi, 3000)
+    return np.r_[dome, np.c_[radius * np.cos(around), along, radius * np.sin(around)]]
+
+
+# the dome of radius 1 is centred at y = 6 and tops out at y = 7
+@pytest.mark.parametrize("how, expected", [("sphere", (0, 6, 0)), ("axis", (0, 7 - AXIS_DEPTH, 0))])
+def test_a_limb_end_centre_lies_in_the_near_end_and_moves_with_the_limb(how, expected):
+    rng = np.random.default_rng(7)
+    points = _capsule(rng)
+    top = np.array([0.0, 9.0, 0.0])
+    centre = limb_end_centre(points, top, how)
+    assert np.linalg.norm(centre - expected) < 0.2, centre  # within a fifth of the radius
+    other_end = limb_end_centre(points, -top, how)
+    assert other_end is None or other_end[1] < 3, other_end  # the end away from `near` is the other one
+    q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    shift = np.array([3.0, -2.0, 5.0])
+    moved = limb_end_centre(points @ q.T + shift, q @ top + shift, how)
+    assert np.allclose(moved, q @ centre + shift, atol=1e-9), "the centre must move rigidly with the points"
 
 
 def test_boundary_sets_are_recorded():

@@ -33,12 +33,17 @@ def test_json_report_is_the_skeleton(tmp_path, young):
     joints = list(result.skeleton.joints.values())
     assert [row["joint"] for row in document["joints"]] == [j.name for j in joints]
     for row, joint in zip(document["joints"], joints):
-        assert set(row) == {"joint", "part", "x", "y", "z", "r", "S", "shape", "confidence"}
+        assert set(row) == {"joint", "part", "x", "y", "z", "r", "S", "shape", "confidence", "method"}
         assert row["part"] == joint.part
         assert [row["x"], row["y"], row["z"]] == pytest.approx(joint.centre.tolist(), abs=1e-12)
         assert row["r"] == pytest.approx(joint.radius, abs=1e-12)
         assert (row["S"], row["shape"], row["confidence"]) == (joint.boundary_size, joint.shape, joint.confidence)
+        assert row["method"] == joint.method
     assert any(row["confidence"] < 0.5 for row in document["joints"]), "this figure has doubtful joints"
+    # unwelded shoulders and hips lie in the upper arms' and thighs' ends, the other joints on their seams
+    methods = {row["part"]: row["method"] for row in document["joints"]}
+    assert methods["lShldr"] == methods["rShldr"] == "sphere", methods
+    assert methods["lThigh"] == methods["rThigh"] == "axis" and methods["lForeArm"] == "boundary", methods
 
 
 def test_centres_are_in_the_outputs_frame(tmp_path, young):
@@ -50,7 +55,7 @@ def test_centres_are_in_the_outputs_frame(tmp_path, young):
                for j in etree.parse(str(out)).getroot().iter("HAnimJoint") if j.get("USE") is None}
     with open(report, newline="") as f:
         rows = list(csv.DictReader(f))
-    assert list(rows[0]) == ["joint", "part", "x", "y", "z", "r", "S", "shape", "confidence"]
+    assert list(rows[0]) == ["joint", "part", "x", "y", "z", "r", "S", "shape", "confidence", "method"]
     assert len(rows) == 17
     for row in rows:
         centre = np.array([float(row["x"]), float(row["y"]), float(row["z"])])

@@ -7,7 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from conftest import SAMPLES, require_shared
+from conftest import SAMPLES, require_shared, shared_models
 from converter.extract_joints import extract_joints
 from converter.formats import obj
 from converter.kinematics import Body
@@ -55,6 +55,18 @@ def test_the_rest_skeleton_of_a_posed_figure_is_the_unposed_one(path, posture):
     if path == "makehuman":
         path = require_shared("models", "makehuman", "makehuman.obj")
     figure = figure_of(path)
+    posed, _ = posed_figure(figure, extract_joints(figure), POSTURES[posture])
+    assert worst_gap(rest_skeleton(posed), rest_skeleton(figure), figure.height) < 0.01
+
+
+@pytest.mark.parametrize("posture", ["arms_raised", "mid_stride"])
+@pytest.mark.parametrize("name", [m for m in shared_models() if "Korean" in m or m.startswith("<")])
+def test_unwelded_figures_come_back_to_the_same_rest(name, posture):
+    """The shoulders and hips of the coarse, unwelded figures lie in the upper arms' and thighs'
+    own ends, which move with the limbs: posed and re-posed, every joint lands within 1 % of the
+    height of where the unposed figure has it.  (Seated figures do not all: a knee bent square
+    shifts the seam of thigh and shin.)"""
+    figure = figure_of(require_shared("models", name, f"{name}.obj"))
     posed, _ = posed_figure(figure, extract_joints(figure), POSTURES[posture])
     assert worst_gap(rest_skeleton(posed), rest_skeleton(figure), figure.height) < 0.01
 
