@@ -273,7 +273,7 @@ def _boundary_joint(clouds: _Clouds, child: str, parent: str, name: str, r0: flo
     if not closed:
         points, r, closed = boundary_set(clouds[child], clouds[parent], r0, clouds.loops(child), clouds.loops(parent))
     shape, confidence = judge_boundary(points, r, r0)
-    centre, method = points.mean(axis=0), "boundary"
+    centre, method = points.mean(axis=0), "welded" if closed else "boundary"
     how = clouds.figure.parts[child].centre_from
     if not closed and how != "seam":
         end = limb_end_centre(clouds[child].points, _near_end(clouds, child, centre), how)
@@ -354,7 +354,7 @@ def _root_joint(figure: Figure, joints: dict[str, Joint], warnings: list[str]) -
     if spine:
         found = joints[spine[0]]
         return dataclasses.replace(found, part=root.name, name=root.joint, centre=found.centre.copy(),
-                                   method=f"boundary with {spine[0]}")
+                                   method=f"{found.method} with {spine[0]}")
     warnings.append(f"{root.name} has no spine part above it; the root is the centre of {root.name}'s vertices")
     points = figure.mesh.vertices[root.vertices]
     return Joint(part=root.name, name=root.joint, centre=points.mean(axis=0), radius=0.0,

@@ -12,6 +12,8 @@ the directions of the joints beyond: across the pelvis from hip to hip, across t
 collar to collar, and for a limb from the bend of its child joint (the knee, the elbow, the
 ankle).  A straight limb gives no twist: it turns the least way from its parent.  A segment
 without a rest direction (head, hands, feet, fingers) keeps its posture relative to its parent.
+Joints on seams between parts that are not joined are found again in the un-posed geometry
+(settled), since such a seam shifts as the parts turn.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ import dataclasses
 import numpy as np
 
 from . import tables
+from .extract_joints import extract_joints, standing_height
 from .kinematics import Body, homogeneous
 from .model import Figure, Skeleton
 from .rigid import move_mesh, part_body
@@ -31,6 +34,8 @@ SNAP_DEGREES = 15.0  # a facing this close to a quarter turn is taken to be exac
 DISAGREE_DEGREES = 60.0  # cues for the facing further apart than this are worth a warning
 BENT_DEGREES = 15.0  # a child joint bent less than this says nothing about the twist
 MIN_BONE = 0.01  # a bone shorter than this fraction of the figure's size has no direction to go by
+SETTLE_ROUNDS = 8  # at most this many rounds of finding the joints again in the rest geometry
+SETTLED = 0.001  # joints that move less than this fraction of the height in a round have settled
 
 
 def place(figure: Figure, skeleton: Skeleton, rest_pose: str = "as-is") -> tuple[Figure, Skeleton]:
@@ -43,6 +48,7 @@ def place(figure: Figure, skeleton: Skeleton, rest_pose: str = "as-is") -> tuple
     modelled_ground = ground_point(figure, skeleton)
     modelled = np.array([figure.mesh.vertices.min(axis=0), figure.mesh.vertices.max(axis=0)]) - modelled_ground
     if rest_pose != "as-is":
+        skeleton = settled(figure, skeleton, rest_pose)
         figure, skeleton = unposed(figure, skeleton, rest_pose)
     ground = ground_point(figure, skeleton)
     figure, skeleton = moved(figure, skeleton, homogeneous(np.eye(3), -ground))
@@ -136,6 +142,49 @@ def unposed(figure: Figure, skeleton: Skeleton, rest_pose: str) -> tuple[Figure,
     posture = {body.names[i]: world[i] for i in range(body.size)}
     root = next(iter(figure.parts))  # parents come first: the root part
     return rest, dataclasses.replace(skeleton, root=apply(root, skeleton.root), joints=joints, sites=sites, posture=posture)
+
+
+def settled(figure: Figure, skeleton: Skeleton, rest_pose: str) -> Skeleton:
+    """The joints found again in the rest geometry they un-pose, until they stay put.
+
+    A seam between parts that are not joined shifts as the parts turn against each other, so the
+    joints found in a posed figure are not quite those found in the same figure standing.  Found
+    again in the un-posed geometry, such a joint comes back toward the standing figure's.  Each
+    round takes the mean of where the rounds so far have put it: a seam's points come and go as
+    the parts move, and a full step can swing to and fro.  Joints on welded seams and in limbs'
+    ends (extract_joints' other methods) are the same in any posture and stay as they are.
+    """
+    moving = [name for name, joint in skeleton.joints.items() if joint.method.startswith("boundary")]
+    if not moving:
+        return skeleton
+    height = standing_height(figure)
+    for rounds in range(1, SETTLE_ROUNDS + 1):
+        again = _found_again(figure, skeleton, rest_pose, moving)
+        joints = dict(skeleton.joints)
+        for name, centre in again.items():
+            mean = joints[name].centre + (centre - joints[name].centre) / (rounds + 1)
+            joints[name] = dataclasses.replace(joints[name], centre=mean)
+        step = max(float(np.linalg.norm(joints[name].centre - skeleton.joints[name].centre)) for name in moving)
+        skeleton = dataclasses.replace(skeleton, joints=joints)
+        if step < SETTLED * height:
+            return skeleton
+    warning = (f"the joints did not settle in the rest pose: the last of {SETTLE_ROUNDS} rounds moved one "
+               f"{step / height:.1%} of the height")
+    return dataclasses.replace(skeleton, warnings=skeleton.warnings + [warning])
+
+
+def _found_again(figure: Figure, skeleton: Skeleton, rest_pose: str, names: list[str]) -> dict[str, np.ndarray]:
+    """The named joints as the centre method finds them in the figure un-posed about the skeleton,
+    taken back into the posture with the segment each rests on: its parent's (the root's, its own)."""
+    body = part_body(figure, skeleton)
+    motions = _unposing(body, segment_rotations(body, rest_pose))
+    found = extract_joints(dataclasses.replace(figure, mesh=move_mesh(figure, body, motions))).joints
+    index = {name: i for i, name in enumerate(figure.parts)}
+    back = {}
+    for name in names:
+        motion = motions[index[figure.parts[name].parent or name]]
+        back[name] = motion[:3, :3].T @ (found[name].centre - motion[:3, 3])
+    return back
 
 
 def _unposing(body: Body, world: np.ndarray) -> np.ndarray:

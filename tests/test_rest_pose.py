@@ -13,7 +13,7 @@ from converter.formats import obj
 from converter.kinematics import Body
 from converter.map_parts import map_parts, part_map
 from converter.pipeline import Options, build, convert
-from converter.rest_pose import facing_cues, place
+from converter.rest_pose import facing_cues, place, settled
 from converter.units import to_metres
 from converter.validate import parse_document
 from converter.variants import POSTURES, posed_figure
@@ -69,6 +69,30 @@ def test_unwelded_figures_come_back_to_the_same_rest(name, posture):
     figure = figure_of(require_shared("models", name, f"{name}.obj"))
     posed, _ = posed_figure(figure, extract_joints(figure), POSTURES[posture])
     assert worst_gap(rest_skeleton(posed), rest_skeleton(figure), figure.height) < 0.01
+
+
+def test_seated_unwelded_figures_come_back_near_the_same_rest():
+    """Seated, the knees' seams shift as thigh and shin turn square; found again in the un-posed
+    geometry they come back: within 1 % of the height on at least six of the eight coarse figures
+    (five, without finding them again), and within 3 % on all."""
+    names = [m for m in shared_models() if "Korean" in m]
+    if not names:
+        require_shared("models", "KoreanCharacter01Jin")
+    gaps = {}
+    for name in names:
+        figure = figure_of(require_shared("models", name, f"{name}.obj"))
+        posed, _ = posed_figure(figure, extract_joints(figure), POSTURES["seated"])
+        gaps[name] = worst_gap(rest_skeleton(posed), rest_skeleton(figure), figure.height)
+    assert max(gaps.values()) < 0.03, gaps
+    assert sum(gap < 0.01 for gap in gaps.values()) >= 6, gaps
+
+
+def test_joints_on_welded_seams_are_not_found_again():
+    figure = figure_of(require_shared("models", "makehuman", "makehuman.obj"))
+    posed, _ = posed_figure(figure, extract_joints(figure), POSTURES["seated"])
+    skeleton = extract_joints(posed)
+    assert {joint.method for joint in skeleton.joints.values()} <= {"welded", "welded with waist"}
+    assert settled(posed, skeleton, "hanim") is skeleton
 
 
 @pytest.mark.parametrize("rest_pose, upper_arm", [("hanim", (0, -1, 0)), ("tpose", (1, 0, 0))])
