@@ -498,7 +498,7 @@ def _describe(result, verbose: int) -> None:
     for joint in result.skeleton.joints.values():
         if verbose > 1 or joint.confidence < 0.5:
             _say(f"  joint {joint.name} ({joint.part}): confidence {joint.confidence:.2f}, |S| {joint.boundary_size}, "
-                 f"r {joint.radius / height:.1%} of the height, {joint.shape}, centre from the {joint.method}")
+                 f"r {joint.radius / height:.1%} of the height, {joint.shape}, centre: {joint.method}")
     schema = os.path.basename(str(result.schema)) if result.schema else "no X3D schema found"
     _say(f"checked: H-Anim rules, {schema}")
     if verbose > 1:
