@@ -286,7 +286,7 @@ def _boundary_joint(clouds: _Clouds, child: str, parent: str, name: str, r0: flo
 def _near_end(clouds: _Clouds, child: str, seam: np.ndarray) -> np.ndarray:
     """A point beyond the part's near end: away from the parts it carries, which hang from its
     far end in any posture, or else toward its seam."""
-    below = [p.name for p in clouds.figure.parts.values() if p.parent == child]
+    below = clouds.figure.children(child)
     if not below:
         return seam
     middle = clouds[child].points.mean(axis=0)

@@ -123,6 +123,13 @@ class Joint:
     confidence: float = 1.0
     boundary: np.ndarray | None = None  # the points of S: where the part meets its parent
 
+    @property
+    def on_loose_seam(self) -> bool:
+        """Whether the centre is the mean of a seam between parts that are not joined (method
+        'boundary', or the root's 'boundary with <spine part>'), which shifts as the parts turn;
+        'welded', 'sphere', 'axis' and 'centroid' centres are the same in any posture."""
+        return self.method.split()[0] == "boundary"
+
 
 @dataclass
 class Site:

@@ -129,10 +129,7 @@ def moved(figure: Figure, skeleton: Skeleton, motion: np.ndarray) -> tuple[Figur
 
 def unposed(figure: Figure, skeleton: Skeleton, rest_pose: str) -> tuple[Figure, Skeleton]:
     """Each segment turned about its joint into the rest pose; the posture kept as rotations."""
-    body = part_body(figure, skeleton)
-    world = segment_rotations(body, rest_pose)
-    motions = _unposing(body, world)
-    rest = dataclasses.replace(figure, mesh=move_mesh(figure, body, motions))
+    body, world, motions, rest = _rest_geometry(figure, skeleton, rest_pose)
     index = {name: i for i, name in enumerate(figure.parts)}
     apply = lambda part, points: points @ motions[index[part], :3, :3].T + motions[index[part], :3, 3]  # noqa: E731
     joints = {name: dataclasses.replace(joint, centre=apply(name, joint.centre),
@@ -141,7 +138,8 @@ def unposed(figure: Figure, skeleton: Skeleton, rest_pose: str) -> tuple[Figure,
     sites = [dataclasses.replace(s, position=apply(s.part, s.position)) for s in skeleton.sites]
     posture = {body.names[i]: world[i] for i in range(body.size)}
     root = next(iter(figure.parts))  # parents come first: the root part
-    return rest, dataclasses.replace(skeleton, root=apply(root, skeleton.root), joints=joints, sites=sites, posture=posture)
+    return rest, dataclasses.replace(skeleton, root=apply(root, skeleton.root), joints=joints, sites=sites,
+                                     posture=posture)
 
 
 def settled(figure: Figure, skeleton: Skeleton, rest_pose: str) -> Skeleton:
@@ -154,7 +152,7 @@ def settled(figure: Figure, skeleton: Skeleton, rest_pose: str) -> Skeleton:
     the parts move, and a full step can swing to and fro.  Joints on welded seams and in limbs'
     ends (extract_joints' other methods) are the same in any posture and stay as they are.
     """
-    moving = [name for name, joint in skeleton.joints.items() if joint.method.startswith("boundary")]
+    moving = [name for name, joint in skeleton.joints.items() if joint.on_loose_seam]
     if not moving:
         return skeleton
     height = standing_height(figure)
@@ -176,15 +174,23 @@ def settled(figure: Figure, skeleton: Skeleton, rest_pose: str) -> Skeleton:
 def _found_again(figure: Figure, skeleton: Skeleton, rest_pose: str, names: list[str]) -> dict[str, np.ndarray]:
     """The named joints as the centre method finds them in the figure un-posed about the skeleton,
     taken back into the posture with the segment each rests on: its parent's (the root's, its own)."""
-    body = part_body(figure, skeleton)
-    motions = _unposing(body, segment_rotations(body, rest_pose))
-    found = extract_joints(dataclasses.replace(figure, mesh=move_mesh(figure, body, motions))).joints
+    _, _, motions, rest = _rest_geometry(figure, skeleton, rest_pose)
+    found = extract_joints(rest).joints
     index = {name: i for i, name in enumerate(figure.parts)}
     back = {}
     for name in names:
         motion = motions[index[figure.parts[name].parent or name]]
         back[name] = motion[:3, :3].T @ (found[name].centre - motion[:3, 3])
     return back
+
+
+def _rest_geometry(figure: Figure, skeleton: Skeleton, rest_pose: str) -> tuple[Body, np.ndarray, np.ndarray, Figure]:
+    """The figure's body, its segments' rotations from rest, their motions back to rest, and the
+    figure moved by them."""
+    body = part_body(figure, skeleton)
+    world = segment_rotations(body, rest_pose)
+    motions = _unposing(body, world)
+    return body, world, motions, dataclasses.replace(figure, mesh=move_mesh(figure, body, motions))
 
 
 def _unposing(body: Body, world: np.ndarray) -> np.ndarray:
