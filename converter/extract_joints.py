@@ -10,8 +10,11 @@ Where the paper leaves room, the choices aim at joints that stay put when the fi
 posed (boundary_set): welded seams give S exactly, a loop of open edges where one part was cut
 from the other gives it whole, r0 comes from the surface area rather than the height the posture
 gives, and r grows until S has a few points.  Where parts are not joined, a part marked with a
-centre_from in poser-parts.tsv (the upper arm, the thigh) takes the centre of its own near end
-instead (limb_end_centre), which moves with the part however the figure is posed.
+centre_from in poser-parts.tsv takes its centre from the parts' shapes instead (_centre_from):
+the upper arm and the thigh from their own near ends (limb_end_centre), the knee and the elbow
+from the tips of the two bones (hinge_centre), all of which move with the parts however the
+figure is posed; the wrist, the ankle, the chest and the head from the middle of the parent's
+cross-section at the seam (section_centre), which the density of S's vertices does not pull.
 """
 
 from __future__ import annotations
@@ -25,6 +28,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
+from .kinematics import least_turn
 from .model import Figure, Joint, Site, Skeleton
 
 R0_FRACTION = 0.01  # r0 as a fraction of the figure's height (standing_height)
@@ -39,6 +43,7 @@ MAX_CELL_REACH = 2  # beyond this many cells around, growing the filled cells co
 WELD_TOLERANCE = 1e-6  # vertices of two parts this fraction of r0 apart are one welded vertex
 RIM_REACH = 1  # a loop of open edges is a seam when it lies as near the other part as S does
 END_DEPTH = 2.0  # a limb's end: the points this many of its radii from its tip
+SECTION_REACH = 2.0  # a cross-section's outline counts this many times S's own extent from its middle
 AXIS_DEPTH = 0.8  # a hip's centre lies this many of the thigh's radii below its top (bench/accuracy.py: 0.6-1.0)
 FAR_APART_FRACTION = 0.08  # beyond this r the parts hardly touch: say so
 
@@ -276,11 +281,48 @@ def _boundary_joint(clouds: _Clouds, child: str, parent: str, name: str, r0: flo
     centre, method = points.mean(axis=0), "welded" if closed else "boundary"
     how = clouds.figure.parts[child].centre_from
     if not closed and how != "seam":
-        end = limb_end_centre(clouds[child].points, _near_end(clouds, child, centre), how)
-        if end is not None:
-            centre, method = end, how
+        found = _centre_from(clouds, child, parent, points, how)
+        if found is not None:
+            centre, method = found, how
     return Joint(part=child, name=name, centre=centre, radius=r, boundary_size=len(points),
                  method=method, shape=shape, confidence=confidence, boundary=points)
+
+
+def _centre_from(clouds: _Clouds, child: str, parent: str, seam: np.ndarray, how: str) -> np.ndarray | None:
+    """The joint's centre as the part's centre_from (poser-parts.tsv) has it, from the seam S and
+    the two parts' geometry; None when the geometry gives none."""
+    middle = seam.mean(axis=0)
+    if how == "ends":
+        return hinge_centre(clouds[parent].points, clouds[child].points, _near_end(clouds, child, middle))
+    if how == "section":
+        mesh = clouds.figure.mesh
+        across = clouds[child].points.mean(axis=0) - clouds[parent].points.mean(axis=0)
+        reach = SECTION_REACH * float(np.linalg.norm(seam - middle, axis=1).max())
+        return section_centre(mesh.vertices, mesh.triangles(clouds.figure.parts[parent].faces), middle, across, reach)
+    return limb_end_centre(clouds[child].points, _near_end(clouds, child, middle), how)
+
+
+def section_centre(vertices: np.ndarray, triangles: np.ndarray, origin: np.ndarray, normal: np.ndarray,
+                   reach: float = np.inf) -> np.ndarray | None:
+    """The middle of the mesh's cross-section by the plane through origin square to normal: the
+    mean of the section's outline within reach of origin, weighted by length, so that it does not
+    lean toward where the mesh is dense.  None when the plane misses the mesh there."""
+    normal = normal / np.linalg.norm(normal)
+    height = (vertices - origin) @ normal
+    corners, above = height[triangles], height[triangles] > 0
+    start, end = np.array([0, 1, 2]), np.array([1, 2, 0])  # a triangle's three edges
+    crossing = above[:, start] != above[:, end]
+    cut = crossing.sum(axis=1) == 2
+    a, b = triangles[cut][:, start], triangles[cut][:, end]
+    ha, hb = corners[cut][:, start], corners[cut][:, end]
+    with np.errstate(divide="ignore", invalid="ignore"):  # edges the plane misses may lie in it
+        points = vertices[a] + (vertices[b] - vertices[a]) * (ha / (ha - hb))[..., None]
+    segments = points[crossing[cut]].reshape(-1, 2, 3)
+    middles, lengths = segments.mean(axis=1), np.linalg.norm(segments[:, 1] - segments[:, 0], axis=1)
+    lengths = lengths * (np.linalg.norm(middles - origin, axis=1) <= reach)
+    if lengths.sum() <= 0:
+        return None
+    return lengths @ middles / lengths.sum()
 
 
 def _near_end(clouds: _Clouds, child: str, seam: np.ndarray) -> np.ndarray:
@@ -317,6 +359,31 @@ def limb_end_centre(points: np.ndarray, near: np.ndarray, how: str) -> np.ndarra
     if centre is None or np.linalg.norm(centre - end.mean(axis=0)) > END_DEPTH * radius:
         return None
     return centre
+
+
+def hinge_centre(parent: np.ndarray, child: np.ndarray, child_near: np.ndarray) -> np.ndarray:
+    """The hinge between two long bones (thigh and shin, upper arm and forearm), from the tips of
+    their principal axes where they meet.
+
+    Straight, each bone ends about as far beyond the hinge as the other begins before it, whether
+    they overlap or leave a gap, so the hinge is the middle of the two tips.  Bent by R (the turn
+    from the parent's axis to the child's), the child's tip b, which lay as far beyond the hinge c
+    as the parent's tip a lies before it, has turned about c: b = c + R (c - a), so
+    (I + R) c = b + R a, which is the middle of the tips again when straight.
+    """
+    (a, toward_child), (b, toward_parent) = _axis_tip(parent, child.mean(axis=0)), _axis_tip(child, child_near)
+    turn = least_turn(toward_child, -toward_parent)
+    return np.linalg.lstsq(np.eye(3) + turn, b + turn @ a, rcond=None)[0]
+
+
+def _axis_tip(points: np.ndarray, toward: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Where the part's principal axis leaves it at the end nearer ``toward`` (as far along the
+    axis as the part's farthest point goes), and the axis's unit direction toward that end."""
+    middle = points.mean(axis=0)
+    axis = np.linalg.svd(points - middle, full_matrices=False)[2][0]
+    if np.dot(toward - middle, axis) < 0:
+        axis = -axis
+    return middle + ((points - middle) @ axis).max() * axis, axis
 
 
 def fitted_sphere(points: np.ndarray) -> np.ndarray | None:

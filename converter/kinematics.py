@@ -100,6 +100,21 @@ def rotations_of(axes: np.ndarray, angles: np.ndarray) -> np.ndarray:
             + (1 - np.cos(angles))[:, None, None] * (skew @ skew))
 
 
+def least_turn(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The smallest rotation carrying unit a onto unit b."""
+    axis = np.cross(a, b)
+    sine, cosine = np.linalg.norm(axis), float(a @ b)
+    if sine < 1e-9:
+        if cosine > 0:
+            return np.eye(3)
+        axis = np.cross(a, [1.0, 0, 0] if abs(a[0]) < 0.9 else [0, 0, 1.0])
+        axis, sine, cosine = axis / np.linalg.norm(axis), 0.0, -1.0
+    else:
+        axis = axis / sine
+    skew = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    return np.eye(3) + sine * skew + (1 - cosine) * skew @ skew
+
+
 def homogeneous(rotation: np.ndarray, translation: np.ndarray) -> np.ndarray:
     shape = np.broadcast_shapes(rotation.shape[:-2], translation.shape[:-1])
     out = np.zeros(shape + (4, 4))

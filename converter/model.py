@@ -70,7 +70,7 @@ class Part:
     groups: list[str]
     end_site: str | None = None
     spine: bool = False
-    centre_from: str = "seam"  # or where an unwelded joint's centre lies in the part's near end (limb_end_centre)
+    centre_from: str = "seam"  # or where else an unwelded joint's centre comes from (tables.CENTRE_SOURCES)
     line: int | None = None
 
 
@@ -125,10 +125,11 @@ class Joint:
 
     @property
     def on_loose_seam(self) -> bool:
-        """Whether the centre is the mean of a seam between parts that are not joined (method
-        'boundary', or the root's 'boundary with <spine part>'), which shifts as the parts turn;
-        'welded', 'sphere', 'axis' and 'centroid' centres are the same in any posture."""
-        return self.method.split()[0] == "boundary"
+        """Whether the centre comes from a seam between parts that are not joined (method
+        'boundary', or the root's 'boundary with <spine part>', and 'section', whose plane goes
+        through the seam), which shifts as the parts turn; 'welded', 'sphere', 'axis', 'ends' and
+        'centroid' centres are the same in any posture."""
+        return self.method.split()[0] in ("boundary", "section")
 
 
 @dataclass

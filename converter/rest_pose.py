@@ -24,7 +24,7 @@ import numpy as np
 
 from . import tables
 from .extract_joints import extract_joints, standing_height
-from .kinematics import Body, homogeneous
+from .kinematics import Body, homogeneous, least_turn
 from .model import Figure, Skeleton
 from .rigid import move_mesh, part_body
 
@@ -149,8 +149,9 @@ def settled(figure: Figure, skeleton: Skeleton, rest_pose: str) -> Skeleton:
     joints found in a posed figure are not quite those found in the same figure standing.  Found
     again in the un-posed geometry, such a joint comes back toward the standing figure's.  Each
     round takes the mean of where the rounds so far have put it: a seam's points come and go as
-    the parts move, and a full step can swing to and fro.  Joints on welded seams and in limbs'
-    ends (extract_joints' other methods) are the same in any posture and stay as they are.
+    the parts move, and a full step can swing to and fro.  Joints on welded seams, in limbs'
+    ends and between bones' tips (extract_joints' other methods) are the same in any posture and
+    stay as they are.
     """
     moving = [name for name, joint in skeleton.joints.items() if joint.on_loose_seam]
     if not moving:
@@ -226,7 +227,7 @@ def segment_rotations(body: Body, rest_pose: str) -> np.ndarray:
             rest_side, now_side = twist
             world[i] = _frame(now, now_side) @ _frame(rest, rest_side).T
         else:
-            world[i] = _least_turn(parent @ rest, now) @ parent
+            world[i] = least_turn(parent @ rest, now) @ parent
     return world
 
 
@@ -270,20 +271,6 @@ def _frame(axis: np.ndarray, side: np.ndarray) -> np.ndarray:
     """The right-handed frame of a unit axis and the part of side square to it."""
     second = _unit(side - (side @ axis) * axis)
     return np.stack([axis, second, np.cross(axis, second)], axis=1)
-
-
-def _least_turn(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """The smallest rotation carrying unit a onto unit b."""
-    axis = np.cross(a, b)
-    sine, cosine = np.linalg.norm(axis), float(a @ b)
-    if sine < 1e-9:
-        if cosine > 0:
-            return np.eye(3)
-        axis, sine, cosine = _unit(np.cross(a, [1.0, 0, 0] if abs(a[0]) < 0.9 else [0, 0, 1.0])), 0.0, -1.0
-    else:
-        axis = axis / sine
-    skew = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
-    return np.eye(3) + sine * skew + (1 - cosine) * skew @ skew
 
 
 def _about_up(angle: float) -> np.ndarray:

@@ -10,10 +10,11 @@ import pytest
 
 from conftest import joint_errors, require_shared, sample_figure, sample_names, shared_figure, shared_models
 from converter.errors import ConversionError
-from converter.extract_joints import AXIS_DEPTH, extract_joints, limb_end_centre
+from converter.extract_joints import AXIS_DEPTH, extract_joints, hinge_centre, limb_end_centre, section_centre
 from converter.formats import obj
 from converter.map_parts import map_parts
 from converter.units import METRES_PER_UNIT, detect_unit, to_metres
+from converter.variants import POSTURES, posed_figure, skeleton_from
 
 
 def paper_method_table() -> dict[str, tuple[float, float]]:
@@ -42,6 +43,23 @@ def test_shared_figures_joint_error(name):
     median = float(np.median(list(errors.values())))
     assert set(errors) <= set(skeleton.joints), "no joint may be missing"
     assert median <= 1.25 * paper_median, f"median {median:.2f} % vs the paper method's {paper_median:.2f} %"
+
+
+@pytest.mark.parametrize("name", shared_models())
+def test_posed_figures_score_as_they_do_standing(name):
+    """Posed rigidly about its authored joints (arms raised, seated, mid-stride), each figure's
+    median joint error stays within 0.2 points of its standing one: the joints follow the parts."""
+    reference = shared_figure(name)
+    figure, skeleton = skeleton_of(reference.obj)
+    standing = float(np.median(list(joint_errors(reference, skeleton).values())))
+    authored = {part: np.array(centre) for part, centre in reference.truth["joints"].items()}
+    about = skeleton_from(authored, authored.get("hip", figure.mesh.vertices.mean(axis=0)), figure)
+    scored = reference.scored_joints()
+    for posture in sorted(POSTURES):
+        posed, moved = posed_figure(figure, about, POSTURES[posture])
+        found = extract_joints(posed).joints
+        errors = [np.linalg.norm(found[part].centre - moved[part]) / reference.height * 100 for part in scored]
+        assert abs(float(np.median(errors)) - standing) <= 0.2, (posture, float(np.median(errors)), standing)
 
 
 @pytest.mark.parametrize("name", sample_names())
@@ -95,6 +113,49 @@ def test_a_limb_end_centre_lies_in_the_near_end_and_moves_with_the_limb(how, exp
     shift = np.array([3.0, -2.0, 5.0])
     moved = limb_end_centre(points @ q.T + shift, q @ top + shift, how)
     assert np.allclose(moved, q @ centre + shift, atol=1e-9), "the centre must move rigidly with the points"
+
+
+def _tube(bottom: float, top: float, radius: float = 1.0, rings: int = 12, around: int = 16) -> np.ndarray:
+    """Points on rings of a cylinder along Y, capped by a point on the axis at each end."""
+    angles = np.linspace(0, 2 * np.pi, around, endpoint=False)
+    heights = np.linspace(bottom, top, rings)
+    ring = np.c_[radius * np.cos(angles), np.zeros(around), radius * np.sin(angles)]
+    return np.r_[np.concatenate([ring + [0, y, 0] for y in heights]), [[0, bottom, 0], [0, top, 0]]]
+
+
+@pytest.mark.parametrize("knee_degrees", [0, 45, 90, 120])
+def test_a_hinge_is_the_middle_of_the_bones_tips_straight_or_bent(knee_degrees):
+    """A thigh reaching down to y = -1.5 and a shin up to 0.5: straight, the hinge is the middle
+    of their tips, y = -0.5.  Bent about it by any angle, hinge_centre still finds it there,
+    where the middle of the bent tips moves away."""
+    middle = np.array([0.0, -0.5, 0.0])
+    thigh, shin = _tube(-1.5, 10.0), _tube(-9.0, 0.5)
+    angle = np.radians(knee_degrees)
+    bend = np.array([[1, 0, 0], [0, np.cos(angle), -np.sin(angle)], [0, np.sin(angle), np.cos(angle)]])
+    bent = (shin - middle) @ bend.T + middle
+    above = (np.array([0.0, 5.0, 0.0]) - middle) @ bend.T + middle  # toward the shin's near end
+    assert np.allclose(hinge_centre(thigh, bent, above), middle, atol=1e-9)
+    if knee_degrees >= 90:
+        naive = (np.array([0, -1.5, 0]) + (np.array([0, 0.5, 0]) - middle) @ bend.T + middle) / 2
+        assert np.linalg.norm(naive - middle) > 0.7, "the test must tell the hinge from the tips' middle"
+
+
+def test_a_section_centre_is_the_middle_of_the_cut_not_of_its_vertices():
+    """A tube whose one side has ten times the vertices of the other: the mean of its vertices at
+    the seam leans to the dense side by half the radius; the middle of its cross-section does not."""
+    angles = np.r_[np.linspace(0, np.pi, 60, endpoint=False), np.linspace(np.pi, 2 * np.pi, 6, endpoint=False)]
+    heights = np.linspace(0.0, 4.0, 5)
+    vertices = np.concatenate([np.c_[np.cos(angles), np.full(len(angles), y), np.sin(angles)] for y in heights])
+    n = len(angles)
+    quads = [(k * n + i, k * n + (i + 1) % n, (k + 1) * n + (i + 1) % n, (k + 1) * n + i)
+             for k in range(len(heights) - 1) for i in range(n)]
+    triangles = np.array([t for a, b, c, d in quads for t in ((a, b, c), (a, c, d))])
+    seam = vertices[2 * n:3 * n]
+    assert np.linalg.norm(seam.mean(axis=0) - [0, 2, 0]) > 0.5
+    centre = section_centre(vertices, triangles, seam.mean(axis=0), np.array([0.0, 1.0, 0.3]))
+    assert abs((centre - seam.mean(axis=0)) @ [0, 1, 0.3]) < 1e-9, "the centre lies in the plane"
+    assert np.linalg.norm(centre[[0, 2]] - [0, 0]) < 0.08, centre
+    assert section_centre(vertices, triangles, np.array([0.0, 9.0, 0.0]), np.array([0.0, 1.0, 0.0])) is None
 
 
 def test_boundary_sets_are_recorded():

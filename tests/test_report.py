@@ -40,10 +40,12 @@ def test_json_report_is_the_skeleton(tmp_path, young):
         assert (row["S"], row["shape"], row["confidence"]) == (joint.boundary_size, joint.shape, joint.confidence)
         assert row["method"] == joint.method
     assert any(row["confidence"] < 0.5 for row in document["joints"]), "this figure has doubtful joints"
-    # unwelded shoulders and hips lie in the upper arms' and thighs' ends, the other joints on their seams
+    # unwelded shoulders and hips lie in the upper arms' and thighs' ends, elbows between the bones'
+    # tips, wrists in the forearms' cross-sections, the toes on their seams
     methods = {row["part"]: row["method"] for row in document["joints"]}
     assert methods["lShldr"] == methods["rShldr"] == "sphere", methods
-    assert methods["lThigh"] == methods["rThigh"] == "axis" and methods["lForeArm"] == "boundary", methods
+    assert methods["lThigh"] == methods["rThigh"] == "axis" and methods["lForeArm"] == "ends", methods
+    assert methods["lHand"] == "section" and methods["lToe"] == "boundary", methods
 
 
 def test_centres_are_in_the_outputs_frame(tmp_path, young):

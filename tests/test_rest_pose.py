@@ -59,32 +59,16 @@ def test_the_rest_skeleton_of_a_posed_figure_is_the_unposed_one(path, posture):
     assert worst_gap(rest_skeleton(posed), rest_skeleton(figure), figure.height) < 0.01
 
 
-@pytest.mark.parametrize("posture", ["arms_raised", "mid_stride"])
+@pytest.mark.parametrize("posture", sorted(POSTURES))
 @pytest.mark.parametrize("name", [m for m in shared_models() if "Korean" in m or m.startswith("<")])
 def test_unwelded_figures_come_back_to_the_same_rest(name, posture):
-    """The shoulders and hips of the coarse, unwelded figures lie in the upper arms' and thighs'
-    own ends, which move with the limbs: posed and re-posed, every joint lands within 1 % of the
-    height of where the unposed figure has it.  (Seated figures do not all: a knee bent square
-    shifts the seam of thigh and shin.)"""
+    """The joints of the coarse, unwelded figures move with the limbs (shoulders and hips in the
+    limbs' own ends, knees and elbows from the bones' tips) or are found again in the un-posed
+    geometry (the seams): posed and re-posed, every joint lands within 1 % of the height of
+    where the unposed figure has it."""
     figure = figure_of(require_shared("models", name, f"{name}.obj"))
     posed, _ = posed_figure(figure, extract_joints(figure), POSTURES[posture])
     assert worst_gap(rest_skeleton(posed), rest_skeleton(figure), figure.height) < 0.01
-
-
-def test_seated_unwelded_figures_come_back_near_the_same_rest():
-    """Seated, the knees' seams shift as thigh and shin turn square; found again in the un-posed
-    geometry they come back: within 1 % of the height on at least six of the eight coarse figures
-    (five, without finding them again), and within 3 % on all."""
-    names = [m for m in shared_models() if "Korean" in m]
-    if not names:
-        require_shared("models", "KoreanCharacter01Jin")
-    gaps = {}
-    for name in names:
-        figure = figure_of(require_shared("models", name, f"{name}.obj"))
-        posed, _ = posed_figure(figure, extract_joints(figure), POSTURES["seated"])
-        gaps[name] = worst_gap(rest_skeleton(posed), rest_skeleton(figure), figure.height)
-    assert max(gaps.values()) < 0.03, gaps
-    assert sum(gap < 0.01 for gap in gaps.values()) >= 6, gaps
 
 
 def test_joints_on_welded_seams_are_not_found_again():
