@@ -26,6 +26,7 @@ from lxml import etree
 
 from conftest import REPO, SAMPLES, SHARED, require_shared, sample_names, shared_models
 from converter.pipeline import Options, convert
+from converter.variants import POSTURES
 
 HERE = Path(__file__).parent / "browser"
 BUILD = REPO / "build"
@@ -36,6 +37,7 @@ CHROMIUM_GL_NOTE = "[.WebGL-"
 CASTLE_STARTUP_NOTICE = "Warning: Using ApplicationConfig("
 MIN_COVERAGE = 0.02
 MIN_MOTION = 0.002  # share of the screenshot's pixels that a salute or a wave changes
+MIN_POSTURE_CHANGE = 0.01  # share of the screenshot's pixels that a posture changes from the rest pose
 # Castle Game Engine 4.2 predates HAnim 2.0's HAnimHumanoid fields: it warns that it does not know
 # them and reads on (see test_castle_gap_is_the_hanim_2_fields_alone)
 CASTLE_HANIM_2_GAP = ('Unknown X3D field name (unhandled X3D XML attribute) "loa" in node "HAnimHumanoid"',
@@ -93,18 +95,28 @@ def cases() -> list[tuple[str, Path, Options]]:
     # shows it seated through its joints' initial rotations, and salutes from there
     found.append(("seated-hanim-still", SEATED, Options(rest_pose="hanim", animation="none")))
     found.append(("seated-hanim", SEATED, Options(rest_pose="hanim")))
+    found += [(f"{name}-hanim-still", path, Options(rest_pose="hanim", animation="none"))
+              for name, _, _, path in posed_shared()]
     return found
 
 
 SEATED = BUILD / "browser" / "seated.obj"
+# an unwelded and a welded shared figure, posed by the project's poser in every posture and stood
+# up into H-Anim's default position: each file must still show its posture
+POSED_FIGURES = ("KoreanCharacter06Ga", "makehuman")
 
 
-def seat(figure: Path, target: Path) -> None:
-    """The figure posed seated with the pose command."""
-    from converter.variants import POSTURES
+def posed_shared() -> list[tuple[str, str, Path, Path]]:
+    """(name, posture, shared OBJ, posed OBJ) for each of POSED_FIGURES present, in each posture."""
+    return [(f"{figure}-{posture}", posture, SHARED / "models" / figure / f"{figure}.obj",
+             BUILD / "browser" / f"{figure}-{posture}.obj")
+            for figure in POSED_FIGURES if (SHARED / "models" / figure).is_dir() for posture in sorted(POSTURES)]
 
+
+def seat(figure: Path, target: Path, posture: str = "seated") -> None:
+    """The figure posed (seated, unless told) with the pose command."""
     angles = {joint: {"axis_angle": [x, y, z, float(np.radians(degrees))]}
-              for joint, (x, y, z, degrees) in POSTURES["seated"].items()}
+              for joint, (x, y, z, degrees) in POSTURES[posture].items()}
     path = target.with_suffix(".json")
     path.write_text(json.dumps(angles))
     done = subprocess.run([sys.executable, "-m", "converter", "pose", str(figure), str(target), "--angles", str(path)],
@@ -144,11 +156,15 @@ def outputs() -> dict[str, Path]:
     SCREENS.mkdir(parents=True, exist_ok=True)
     files = {}
     seat(SAMPLES / "welded.obj", SEATED)
+    for _, posture, source, posed in posed_shared():
+        seat(source, posed, posture)
     for name, source, options in cases():
         files[name] = folder / f"{name}.x3d"
         convert(source, files[name], options)
     files.update(broken_files(files["welded"]))
     files["seated-rest-still"] = without_posture(files["seated-hanim-still"], folder / "seated-rest-still.x3d")
+    for name, _, _, _ in posed_shared():
+        files[f"{name}-rest-still"] = without_posture(files[f"{name}-hanim-still"], folder / f"{name}-rest-still.x3d")
     return files
 
 
@@ -218,6 +234,36 @@ def test_x_ite_shows_the_modelled_posture(xite):
     height = lambda c: c["box"][3] - c["box"][1]  # noqa: E731
     assert height(seated) < 0.85 * height(rest)
     assert seated["share"] < rest["share"]
+
+
+@pytest.mark.parametrize("name, posture", [(name, posture) for name, posture, _, _ in posed_shared()])
+def test_x_ite_shows_each_posture_of_a_shared_figure(xite, outputs, name, posture):
+    """Against the same file with its initial rotations taken out (the rest pose, arms down, framed
+    alike), the posed figure looks different: seated it stands lower, with its arms raised it
+    reaches higher or wider, and any posture changes a good share of the picture."""
+    posed, rest = xite[f"{name}-hanim-still"], xite[f"{name}-rest-still"]
+    assert xite_problems(rest, outputs[f"{name}-rest-still"]) == []
+    changed = different_pixels(read_png(Path(posed["screenshot"])), read_png(Path(rest["screenshot"])))
+    assert changed > MIN_POSTURE_CHANGE, changed
+    (left, top, right, bottom), (rest_left, rest_top, rest_right, rest_bottom) = (
+        posed["coverage"]["box"], rest["coverage"]["box"])
+    taller, wider = (bottom - top) / (rest_bottom - rest_top), (right - left) / (rest_right - rest_left)
+    if posture == "seated":
+        assert taller < 0.85, taller
+    if posture == "arms_raised":
+        assert max(taller, wider) > 1.15, (taller, wider)
+
+
+def read_png(path: Path) -> np.ndarray:
+    """A PNG as rows of RGB, 0-255."""
+    from matplotlib.image import imread  # a test dependency, as for --preview
+
+    return np.round(imread(str(path))[..., :3] * 255).astype(int)
+
+
+def different_pixels(a: np.ndarray, b: np.ndarray) -> float:
+    """The share of pixels that differ between two pictures of one size (as page.html counts them)."""
+    return float((np.abs(a - b).sum(axis=2) > 24).mean())
 
 
 @pytest.mark.parametrize("name, words", [("broken_route", "hanim_r_nowhere"), ("broken_node", "HAnimSegmnt")])
