@@ -306,8 +306,12 @@ def section_centre(vertices: np.ndarray, triangles: np.ndarray, origin: np.ndarr
                    reach: float = np.inf) -> np.ndarray | None:
     """The middle of the mesh's cross-section by the plane through origin square to normal: the
     mean of the section's outline within reach of origin, weighted by length, so that it does not
-    lean toward where the mesh is dense.  None when the plane misses the mesh there."""
-    normal = normal / np.linalg.norm(normal)
+    lean toward where the mesh is dense.  None when the plane misses the mesh there, or when
+    normal gives no plane (parts that share their middle)."""
+    length = float(np.linalg.norm(normal))
+    if not length > 0:
+        return None
+    normal = normal / length
     height = (vertices - origin) @ normal
     corners, above = height[triangles], height[triangles] > 0
     start, end = np.array([0, 1, 2]), np.array([1, 2, 0])  # a triangle's three edges

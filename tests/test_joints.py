@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import re
+import warnings
 
 import numpy as np
 import pytest
@@ -156,6 +157,9 @@ def test_a_section_centre_is_the_middle_of_the_cut_not_of_its_vertices():
     assert abs((centre - seam.mean(axis=0)) @ [0, 1, 0.3]) < 1e-9, "the centre lies in the plane"
     assert np.linalg.norm(centre[[0, 2]] - [0, 0]) < 0.08, centre
     assert section_centre(vertices, triangles, np.array([0.0, 9.0, 0.0]), np.array([0.0, 1.0, 0.0])) is None
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no numpy warning may reach the user's terminal
+        assert section_centre(vertices, triangles, seam.mean(axis=0), np.zeros(3)) is None
 
 
 def test_boundary_sets_are_recorded():
