@@ -349,11 +349,7 @@ def limb_end_centre(points: np.ndarray, near: np.ndarray, how: str) -> np.ndarra
     unposed one does, where the seam between parts that are not joined shifts as they turn
     against each other.  None when the points fix no sphere.
     """
-    middle = points.mean(axis=0)
-    axis = np.linalg.svd(points - middle, full_matrices=False)[2][0]
-    if np.dot(near - middle, axis) < 0:
-        axis = -axis
-    along = (points - middle) @ axis
+    middle, axis, along = _principal_axis(points, near)
     radius = float(np.median(np.linalg.norm(points - middle - np.outer(along, axis), axis=1)))
     if how == "axis":
         return middle + (along.max() - AXIS_DEPTH * radius) * axis
@@ -383,11 +379,18 @@ def hinge_centre(parent: np.ndarray, child: np.ndarray, child_near: np.ndarray) 
 def _axis_tip(points: np.ndarray, toward: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Where the part's principal axis leaves it at the end nearer ``toward`` (as far along the
     axis as the part's farthest point goes), and the axis's unit direction toward that end."""
+    middle, axis, along = _principal_axis(points, toward)
+    return middle + along.max() * axis, axis
+
+
+def _principal_axis(points: np.ndarray, toward: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The points' middle, their principal axis (unit, turned toward ``toward``) and how far
+    along it each point lies from the middle."""
     middle = points.mean(axis=0)
     axis = np.linalg.svd(points - middle, full_matrices=False)[2][0]
     if np.dot(toward - middle, axis) < 0:
         axis = -axis
-    return middle + ((points - middle) @ axis).max() * axis, axis
+    return middle, axis, (points - middle) @ axis
 
 
 def fitted_sphere(points: np.ndarray) -> np.ndarray | None:

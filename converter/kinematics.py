@@ -101,18 +101,12 @@ def rotations_of(axes: np.ndarray, angles: np.ndarray) -> np.ndarray:
 
 
 def least_turn(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """The smallest rotation carrying unit a onto unit b."""
+    """The smallest rotation carrying unit a onto unit b (about any axis square to a when b = -a)."""
     axis = np.cross(a, b)
-    sine, cosine = np.linalg.norm(axis), float(a @ b)
-    if sine < 1e-9:
-        if cosine > 0:
-            return np.eye(3)
+    angle = np.arctan2(np.linalg.norm(axis), float(a @ b))
+    if np.linalg.norm(axis) < 1e-9 and a @ b < 0:
         axis = np.cross(a, [1.0, 0, 0] if abs(a[0]) < 0.9 else [0, 0, 1.0])
-        axis, sine, cosine = axis / np.linalg.norm(axis), 0.0, -1.0
-    else:
-        axis = axis / sine
-    skew = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
-    return np.eye(3) + sine * skew + (1 - cosine) * skew @ skew
+    return rotation_of(np.r_[axis, angle])
 
 
 def homogeneous(rotation: np.ndarray, translation: np.ndarray) -> np.ndarray:

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from conftest import require_shared
-from converter.kinematics import (Body, Target, angles_of, axis_angle, euler_zyx, rot_x, rot_y, rot_z,
+from converter.kinematics import (Body, Target, angles_of, axis_angle, euler_zyx, least_turn, rot_x, rot_y, rot_z,
                                   rotation_of, rotation_vector, solve_ik)
 from converter.pipeline import Options, build
 
@@ -42,6 +42,18 @@ def test_axis_angle_round_trip():
         assert np.allclose(rotation_of(axis_angle(rotation)), rotation, atol=1e-9)
     half_turn = euler_zyx(np.array([np.pi, 0, 0]))
     assert np.allclose(rotation_of(axis_angle(half_turn)), half_turn)
+
+
+@pytest.mark.parametrize("b", [(1, 0, 0), (-1, 0, 0), (0, 0, 1), (0.6, 0.8, 0), (1, 1e-10, 0)])
+def test_the_least_turn_carries_one_direction_onto_the_other(b):
+    a = np.array([1.0, 0, 0])
+    b = np.asarray(b, float) / np.linalg.norm(b)
+    turn = least_turn(a, b)
+    assert np.allclose(turn @ a, b, atol=1e-12) and np.allclose(turn.T @ turn, np.eye(3), atol=1e-12)
+    assert np.isclose(np.linalg.det(turn), 1.0)
+    # the least turn moves nothing square to both directions, so it turns by their angle alone
+    angle = np.arccos(np.clip(np.trace(turn) / 2 - 0.5, -1, 1))
+    assert np.isclose(angle, np.arccos(np.clip(a @ b, -1, 1)), atol=1e-6)
 
 
 def test_frames_follow_the_paper(body):
