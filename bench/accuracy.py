@@ -136,9 +136,10 @@ def run(cases: list[Case]) -> list[dict]:
     for case in cases:
         row = {"figure": case.figure, "variant": case.variant}
         for method, centres in (("literal", literal_centres(case.mesh_figure)), ("project", project_centres(case.mesh_figure))):
-            found = errors(centres, case)
+            # rounded, so that left and right, equal but for the last digits, do not swap places between machines
+            found = {part: round(error, 6) for part, error in errors(centres, case).items()}
             worst = max(found, key=found.get)
-            row[f"{method} median"] = float(np.median(list(found.values())))
+            row[f"{method} median"] = round(float(np.median(list(found.values()))), 6)
             row[f"{method} worst"] = found[worst]
             row[f"{method} worst joint"] = worst
         rows.append(row)

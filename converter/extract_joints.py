@@ -15,6 +15,8 @@ the upper arm and the thigh from their own near ends (limb_end_centre), the knee
 from the tips of the two bones (hinge_centre), all of which move with the parts however the
 figure is posed; the wrist, the ankle, the chest and the head from the middle of the parent's
 cross-section at the seam (section_centre), which the density of S's vertices does not pull.
+A bone that comes out longer than a human's (limb-proportions.tsv) is cut back, its top joint
+moved down it (within_proportions).
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
+from . import tables
 from .kinematics import least_turn
 from .model import Figure, Joint, Site, Skeleton
 
@@ -101,6 +104,7 @@ def extract_joints(figure: Figure, r0_fraction: float = R0_FRACTION) -> Skeleton
                 f"{part.name} and {part.parent} do not touch: no vertices within {FAR_APART_FRACTION:.0%} of the "
                 f"height; the joint is the mean of the boundary set found with r = {joints[part.name].radius / height:.0%}"
             )
+    joints = within_proportions(joints, warnings)
     root = _root_joint(figure, joints, warnings)
     joints = {root.part: root, **joints}
     sites = [
@@ -391,6 +395,30 @@ def _principal_axis(points: np.ndarray, toward: np.ndarray) -> tuple[np.ndarray,
     if np.dot(toward - middle, axis) < 0:
         axis = -axis
     return middle, axis, (points - middle) @ axis
+
+
+def within_proportions(joints: dict[str, Joint], warnings: list[str] | None = None) -> dict[str, Joint]:
+    """The joints, with each bone that limb-proportions.tsv bounds cut back to its longest: the
+    joint at its top slides down the bone toward the next joint.  A centre found from a part's
+    shape lies too high when the part reaches up into its parent (a thigh cut high into the
+    buttock); a joint on a welded seam is where the mesh has it and stays."""
+    bounded = dict(joints)
+    for rule in tables.limb_proportions():
+        names = (rule.part, rule.next, rule.than, rule.than_next)
+        if not all(name in joints for name in names) or joints[rule.part].method == "welded":
+            continue
+        top, below, than, than_next = (joints[name].centre for name in names)
+        bone, other = float(np.linalg.norm(top - below)), float(np.linalg.norm(than - than_next))
+        if bone <= rule.longest * other:
+            continue
+        found = joints[rule.part]
+        bounded[rule.part] = dataclasses.replace(found, centre=below + (top - below) * (rule.longest * other / bone),
+                                                 method=f"{found.method} cut to {rule.longest:g} x {rule.than}")
+        if warnings is not None:
+            a, b, c, d = (joints[name].name for name in names)
+            warnings.append(f"{rule.part}: {a} to {b} is {bone / other:.2f} times {c} to {d}, longer than a human's; "
+                            f"{a} ({found.method}) is moved toward {b} to make it {rule.longest:g} times")
+    return bounded
 
 
 def fitted_sphere(points: np.ndarray) -> np.ndarray | None:

@@ -123,6 +123,24 @@ def poser_parts(version: str) -> dict[str, PartDef]:
     }
 
 
+@dataclass(frozen=True)
+class Proportion:
+    """A row of limb-proportions.tsv: the bone from part's joint to next's is at most ``longest``
+    times the bone from than's joint to than_next's."""
+
+    part: str
+    next: str
+    longest: float
+    than: str
+    than_next: str
+
+
+@functools.lru_cache(maxsize=None)
+def limb_proportions() -> tuple[Proportion, ...]:
+    return tuple(Proportion(r["part"], r["next"], float(r["longest"]), r["than"], r["than_next"])
+                 for r in read_table("limb-proportions.tsv"))
+
+
 @functools.lru_cache(maxsize=None)
 def hanim_1_equivalents() -> dict[str, str]:
     """HAnim 2.0 joint name -> the H-Anim 1.0 joint it corresponds to, where the names differ."""

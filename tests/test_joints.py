@@ -11,7 +11,10 @@ import pytest
 
 from conftest import joint_errors, require_shared, sample_figure, sample_names, shared_figure, shared_models
 from converter.errors import ConversionError
-from converter.extract_joints import AXIS_DEPTH, extract_joints, hinge_centre, limb_end_centre, section_centre
+from converter import tables
+from converter.extract_joints import (AXIS_DEPTH, extract_joints, hinge_centre, limb_end_centre, section_centre,
+                                     within_proportions)
+from converter.model import Joint
 from converter.formats import obj
 from converter.map_parts import map_parts
 from converter.units import METRES_PER_UNIT, detect_unit, to_metres
@@ -160,6 +163,47 @@ def test_a_section_centre_is_the_middle_of_the_cut_not_of_its_vertices():
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # no numpy warning may reach the user's terminal
         assert section_centre(vertices, triangles, seam.mean(axis=0), np.zeros(3)) is None
+
+
+def _joint(part: str, name: str, y: float, method: str) -> Joint:
+    return Joint(part=part, name=name, centre=np.array([0.0, y, 0.0]), radius=1.0, boundary_size=10, method=method)
+
+
+@pytest.mark.parametrize("method, hip_y, expected_y", [("axis", 11.0, 10.0), ("axis", 9.5, 9.5), ("welded", 11.0, 11.0)])
+def test_a_thigh_longer_than_a_humans_is_cut_back_along_itself(method, hip_y, expected_y):
+    """Knee at y = 5, ankle at 1: a shin of 4, so a thigh of at most 5 (limb-proportions.tsv:
+    1.25 shins).  A hip 6 above the knee slides down to 5; one 4.5 above stays, as does a hip on a
+    welded seam, which is where the mesh has it."""
+    joints = {"lThigh": _joint("lThigh", "l_hip", hip_y, method), "lShin": _joint("lShin", "l_knee", 5.0, "ends"),
+              "lFoot": _joint("lFoot", "l_ankle", 1.0, "section")}
+    said: list[str] = []
+    bounded = within_proportions(joints, said)
+    assert np.allclose(bounded["lThigh"].centre, [0, expected_y, 0], atol=1e-12)
+    assert bounded["lShin"] is joints["lShin"] and bounded["lFoot"] is joints["lFoot"]
+    cut = expected_y != hip_y
+    assert ("cut to 1.25 x lShin" in bounded["lThigh"].method) == cut
+    assert len(said) == cut and (not cut or "1.50 times l_knee to l_ankle" in said[0]), said
+
+
+KOREAN = [m for m in shared_models() if "Korean" in m or m.startswith("<")]
+
+
+@pytest.mark.parametrize("name", KOREAN)
+def test_shared_hips_lie_within_a_human_thigh_of_the_knee(name, monkeypatch):
+    """Jin's and Young's thighs reach up into the buttock, and the hip found in them lies 3.5 to 4.8 %
+    of the height above the authored one; cut back to 1.25 shins, every hip of the eight figures is
+    within 2.5 % (the figures' own thighs are 0.99-1.23 shins)."""
+    figure = shared_figure(name)
+    _, skeleton = skeleton_of(figure.obj)
+    errors = joint_errors(figure, skeleton)
+    for side in "lr":
+        joints = {n: skeleton.joints[side + n].centre for n in ("Thigh", "Shin", "Foot")}
+        ratio = np.linalg.norm(joints["Thigh"] - joints["Shin"]) / np.linalg.norm(joints["Shin"] - joints["Foot"])
+        assert ratio <= 1.25 + 1e-9 and errors[side + "Thigh"] < 2.5, (side, ratio, errors[side + "Thigh"])
+    if name.endswith(("Jin", "Young")):
+        monkeypatch.setattr(tables, "limb_proportions", lambda: ())
+        uncut = joint_errors(figure, skeleton_of(figure.obj)[1])
+        assert min(uncut["lThigh"], uncut["rThigh"]) > 3.0, "the test must see the deep thighs"
 
 
 def test_boundary_sets_are_recorded():
