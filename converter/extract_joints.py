@@ -104,7 +104,7 @@ def extract_joints(figure: Figure, r0_fraction: float = R0_FRACTION) -> Skeleton
                 f"{part.name} and {part.parent} do not touch: no vertices within {FAR_APART_FRACTION:.0%} of the "
                 f"height; the joint is the mean of the boundary set found with r = {joints[part.name].radius / height:.0%}"
             )
-    joints = within_proportions(joints, warnings)
+    joints = within_proportions(joints)
     root = _root_joint(figure, joints, warnings)
     joints = {root.part: root, **joints}
     sites = [
@@ -397,11 +397,12 @@ def _principal_axis(points: np.ndarray, toward: np.ndarray) -> tuple[np.ndarray,
     return middle, axis, (points - middle) @ axis
 
 
-def within_proportions(joints: dict[str, Joint], warnings: list[str] | None = None) -> dict[str, Joint]:
+def within_proportions(joints: dict[str, Joint]) -> dict[str, Joint]:
     """The joints, with each bone that limb-proportions.tsv bounds cut back to its longest: the
     joint at its top slides down the bone toward the next joint.  A centre found from a part's
     shape lies too high when the part reaches up into its parent (a thigh cut high into the
-    buttock); a joint on a welded seam is where the mesh has it and stays."""
+    buttock); a joint on a welded seam is where the mesh has it and stays.  The joint's method
+    records the cut, for -v and --report."""
     bounded = dict(joints)
     for rule in tables.limb_proportions():
         names = (rule.part, rule.next, rule.than, rule.than_next)
@@ -414,10 +415,6 @@ def within_proportions(joints: dict[str, Joint], warnings: list[str] | None = No
         found = joints[rule.part]
         bounded[rule.part] = dataclasses.replace(found, centre=below + (top - below) * (rule.longest * other / bone),
                                                  method=f"{found.method} cut to {rule.longest:g} x {rule.than}")
-        if warnings is not None:
-            a, b, c, d = (joints[name].name for name in names)
-            warnings.append(f"{rule.part}: {a} to {b} is {bone / other:.2f} times {c} to {d}, longer than a human's; "
-                            f"{a} ({found.method}) is moved toward {b} to make it {rule.longest:g} times")
     return bounded
 
 

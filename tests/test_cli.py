@@ -41,9 +41,10 @@ def test_verbose_reports_detected_units(tmp_path):
     assert "poser2hanim: units: dm (detected), height 16.6589 dm = 1.666 m" in done.stderr.splitlines()
     done = run(require_shared("models", "KoreanCharacter01Jin", "KoreanCharacter01Jin.obj"), tmp_path / "j.x3d", "-v")
     assert "poser2hanim: units: m (detected), height 1.592 m" in done.stderr.splitlines()
-    # Jin's doubtful joints say how far to trust them and where their centres came from
+    # Jin's doubtful joints say how far to trust them and where their centres came from: the hip
+    # from the thigh's axis, moved down it to a human thigh's length (limb-proportions.tsv)
     thigh = next(line for line in done.stderr.splitlines() if "joint l_hip (lThigh)" in line)
-    assert "confidence 0.35, |S| 58" in thigh and thigh.endswith("patch, centre: axis"), thigh
+    assert "confidence 0.35, |S| 58" in thigh and thigh.endswith("patch, centre: axis cut to 1.25 x lShin"), thigh
 
 
 def test_schema_option_and_environment(tmp_path, figure, schema_dir):

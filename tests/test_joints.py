@@ -176,13 +176,11 @@ def test_a_thigh_longer_than_a_humans_is_cut_back_along_itself(method, hip_y, ex
     welded seam, which is where the mesh has it."""
     joints = {"lThigh": _joint("lThigh", "l_hip", hip_y, method), "lShin": _joint("lShin", "l_knee", 5.0, "ends"),
               "lFoot": _joint("lFoot", "l_ankle", 1.0, "section")}
-    said: list[str] = []
-    bounded = within_proportions(joints, said)
+    bounded = within_proportions(joints)
     assert np.allclose(bounded["lThigh"].centre, [0, expected_y, 0], atol=1e-12)
     assert bounded["lShin"] is joints["lShin"] and bounded["lFoot"] is joints["lFoot"]
     cut = expected_y != hip_y
-    assert ("cut to 1.25 x lShin" in bounded["lThigh"].method) == cut
-    assert len(said) == cut and (not cut or "1.50 times l_knee to l_ankle" in said[0]), said
+    assert bounded["lThigh"].method == (f"{method} cut to 1.25 x lShin" if cut else method)
 
 
 KOREAN = [m for m in shared_models() if "Korean" in m or m.startswith("<")]

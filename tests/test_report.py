@@ -40,11 +40,13 @@ def test_json_report_is_the_skeleton(tmp_path, young):
         assert (row["S"], row["shape"], row["confidence"]) == (joint.boundary_size, joint.shape, joint.confidence)
         assert row["method"] == joint.method
     assert any(row["confidence"] < 0.5 for row in document["joints"]), "this figure has doubtful joints"
-    # unwelded shoulders and hips lie in the upper arms' and thighs' ends, elbows between the bones'
-    # tips, wrists in the forearms' cross-sections, the toes on their seams
+    # unwelded shoulders and hips lie in the upper arms' and thighs' ends (Young's thighs, reaching
+    # into the buttock, cut back to a human's length), elbows between the bones' tips, wrists in the
+    # forearms' cross-sections, the toes on their seams
     methods = {row["part"]: row["method"] for row in document["joints"]}
     assert methods["lShldr"] == methods["rShldr"] == "sphere", methods
-    assert methods["lThigh"] == methods["rThigh"] == "axis" and methods["lForeArm"] == "ends", methods
+    assert methods["lThigh"] == "axis cut to 1.25 x lShin" and methods["rThigh"] == "axis cut to 1.25 x rShin", methods
+    assert methods["lForeArm"] == "ends", methods
     assert methods["lHand"] == "section" and methods["lToe"] == "boundary", methods
 
 
