@@ -410,7 +410,7 @@ def within_proportions(joints: dict[str, Joint]) -> dict[str, Joint]:
             continue
         top, below, than, than_next = (joints[name].centre for name in names)
         bone, other = float(np.linalg.norm(top - below)), float(np.linalg.norm(than - than_next))
-        if bone <= rule.longest * other:
+        if bone <= rule.longest * other or other <= 0:  # a bone of no length measures nothing
             continue
         found = joints[rule.part]
         bounded[rule.part] = dataclasses.replace(found, centre=below + (top - below) * (rule.longest * other / bone),

@@ -10,13 +10,13 @@ import numpy as np
 import pytest
 
 from conftest import joint_errors, require_shared, sample_figure, sample_names, shared_figure, shared_models
-from converter.errors import ConversionError
 from converter import tables
+from converter.errors import ConversionError
 from converter.extract_joints import (AXIS_DEPTH, extract_joints, hinge_centre, limb_end_centre, section_centre,
                                      within_proportions)
-from converter.model import Joint
 from converter.formats import obj
 from converter.map_parts import map_parts
+from converter.model import Joint
 from converter.units import METRES_PER_UNIT, detect_unit, to_metres
 from converter.variants import POSTURES, posed_figure, skeleton_from
 
@@ -169,13 +169,16 @@ def _joint(part: str, name: str, y: float, method: str) -> Joint:
     return Joint(part=part, name=name, centre=np.array([0.0, y, 0.0]), radius=1.0, boundary_size=10, method=method)
 
 
-@pytest.mark.parametrize("method, hip_y, expected_y", [("axis", 11.0, 10.0), ("axis", 9.5, 9.5), ("welded", 11.0, 11.0)])
-def test_a_thigh_longer_than_a_humans_is_cut_back_along_itself(method, hip_y, expected_y):
+@pytest.mark.parametrize("method, hip_y, ankle_y, expected_y",
+                         [("axis", 11.0, 1.0, 10.0), ("axis", 9.5, 1.0, 9.5), ("welded", 11.0, 1.0, 11.0),
+                          ("axis", 11.0, 5.0, 11.0)])
+def test_a_thigh_longer_than_a_humans_is_cut_back_along_itself(method, hip_y, ankle_y, expected_y):
     """Knee at y = 5, ankle at 1: a shin of 4, so a thigh of at most 5 (limb-proportions.tsv:
     1.25 shins).  A hip 6 above the knee slides down to 5; one 4.5 above stays, as does a hip on a
-    welded seam, which is where the mesh has it."""
+    welded seam, which is where the mesh has it, and one over a shin of no length, which
+    measures nothing."""
     joints = {"lThigh": _joint("lThigh", "l_hip", hip_y, method), "lShin": _joint("lShin", "l_knee", 5.0, "ends"),
-              "lFoot": _joint("lFoot", "l_ankle", 1.0, "section")}
+              "lFoot": _joint("lFoot", "l_ankle", ankle_y, "section")}
     bounded = within_proportions(joints)
     assert np.allclose(bounded["lThigh"].centre, [0, expected_y, 0], atol=1e-12)
     assert bounded["lShin"] is joints["lShin"] and bounded["lFoot"] is joints["lFoot"]
