@@ -406,13 +406,13 @@ def within_proportions(joints: dict[str, Joint]) -> dict[str, Joint]:
     bounded = dict(joints)
     for rule in tables.limb_proportions():
         names = (rule.part, rule.next, rule.than, rule.than_next)
-        if not all(name in joints for name in names) or joints[rule.part].method == "welded":
+        found = joints.get(rule.part)
+        if not all(name in joints for name in names) or found.method == "welded":
             continue
         top, below, than, than_next = (joints[name].centre for name in names)
         bone, other = float(np.linalg.norm(top - below)), float(np.linalg.norm(than - than_next))
         if bone <= rule.longest * other or other <= 0:  # a bone of no length measures nothing
             continue
-        found = joints[rule.part]
         bounded[rule.part] = dataclasses.replace(found, centre=below + (top - below) * (rule.longest * other / bone),
                                                  method=f"{found.method} cut to {rule.longest:g} x {rule.than}")
     return bounded

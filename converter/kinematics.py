@@ -103,8 +103,9 @@ def rotations_of(axes: np.ndarray, angles: np.ndarray) -> np.ndarray:
 def least_turn(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """The smallest rotation carrying unit a onto unit b (about any axis square to a when b = -a)."""
     axis = np.cross(a, b)
-    angle = np.arctan2(np.linalg.norm(axis), float(a @ b))
-    if np.linalg.norm(axis) < 1e-9 and a @ b < 0:
+    sine = float(np.linalg.norm(axis))
+    angle = np.arctan2(sine, float(a @ b))
+    if sine < 1e-9 and a @ b < 0:
         axis = np.cross(a, [1.0, 0, 0] if abs(a[0]) < 0.9 else [0, 0, 1.0])
     return rotation_of(np.r_[axis, angle])
 

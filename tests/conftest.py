@@ -34,6 +34,11 @@ def shared_models() -> list[str]:
     return sorted(d.name for d in models.iterdir() if (d / "truth.json").is_file())
 
 
+def korean_models() -> list[str]:
+    """The shared figures made of coarse, unwelded pieces (or the placeholder that makes their tests skip)."""
+    return [m for m in shared_models() if "Korean" in m or m.startswith("<")]
+
+
 def sample_names() -> list[str]:
     return sorted(p.stem for p in SAMPLES.glob("*.obj"))
 

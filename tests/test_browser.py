@@ -113,8 +113,8 @@ def posed_shared() -> list[tuple[str, str, Path, Path]]:
             for figure in POSED_FIGURES if (SHARED / "models" / figure).is_dir() for posture in sorted(POSTURES)]
 
 
-def seat(figure: Path, target: Path, posture: str = "seated") -> None:
-    """The figure posed (seated, unless told) with the pose command."""
+def posed_by_command(figure: Path, target: Path, posture: str) -> None:
+    """The figure posed in one of the test postures with the pose command."""
     angles = {joint: {"axis_angle": [x, y, z, float(np.radians(degrees))]}
               for joint, (x, y, z, degrees) in POSTURES[posture].items()}
     path = target.with_suffix(".json")
@@ -155,9 +155,9 @@ def outputs() -> dict[str, Path]:
     folder.mkdir(parents=True, exist_ok=True)
     SCREENS.mkdir(parents=True, exist_ok=True)
     files = {}
-    seat(SAMPLES / "welded.obj", SEATED)
+    posed_by_command(SAMPLES / "welded.obj", SEATED, "seated")
     for _, posture, source, posed in posed_shared():
-        seat(source, posed, posture)
+        posed_by_command(source, posed, posture)
     for name, source, options in cases():
         files[name] = folder / f"{name}.x3d"
         convert(source, files[name], options)

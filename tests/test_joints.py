@@ -9,7 +9,8 @@ import warnings
 import numpy as np
 import pytest
 
-from conftest import joint_errors, require_shared, sample_figure, sample_names, shared_figure, shared_models
+from conftest import (joint_errors, korean_models, require_shared, sample_figure, sample_names, shared_figure,
+                      shared_models)
 from converter import tables
 from converter.errors import ConversionError
 from converter.extract_joints import (AXIS_DEPTH, extract_joints, hinge_centre, limb_end_centre, section_centre,
@@ -186,10 +187,7 @@ def test_a_thigh_longer_than_a_humans_is_cut_back_along_itself(method, hip_y, an
     assert bounded["lThigh"].method == (f"{method} cut to 1.25 x lShin" if cut else method)
 
 
-KOREAN = [m for m in shared_models() if "Korean" in m or m.startswith("<")]
-
-
-@pytest.mark.parametrize("name", KOREAN)
+@pytest.mark.parametrize("name", korean_models())
 def test_shared_hips_lie_within_a_human_thigh_of_the_knee(name, monkeypatch):
     """Jin's and Young's thighs reach up into the buttock, and the hip found in them lies 3.5 to 4.8 %
     of the height above the authored one; cut back to 1.25 shins, every hip of the eight figures is

@@ -7,7 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from conftest import SAMPLES, require_shared, shared_models
+from conftest import SAMPLES, korean_models, require_shared
 from converter.extract_joints import extract_joints
 from converter.formats import obj
 from converter.kinematics import Body
@@ -60,7 +60,7 @@ def test_the_rest_skeleton_of_a_posed_figure_is_the_unposed_one(path, posture):
 
 
 @pytest.mark.parametrize("posture", sorted(POSTURES))
-@pytest.mark.parametrize("name", [m for m in shared_models() if "Korean" in m or m.startswith("<")])
+@pytest.mark.parametrize("name", korean_models())
 def test_unwelded_figures_come_back_to_the_same_rest(name, posture):
     """The joints of the coarse, unwelded figures move with the limbs (shoulders and hips in the
     limbs' own ends, knees and elbows from the bones' tips) or are found again in the un-posed
