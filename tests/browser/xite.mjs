@@ -123,15 +123,8 @@ async function look(page, report, index, file, name) {
   }
   report.loaded = true;
   const cycle = Math.min(await page.evaluate(() => window.longestCycle()), 6);
-  // the picture at the start of the cycle, when a salute is at rest, to compare with the hold;
-  // on a busy machine a screenshot can take long enough to land in the hold, so that one is retaken
-  let first;
-  for (let attempt = 0; attempt < 3; attempt++) {
-    if (cycle) await page.waitForFunction(() => window.clockFraction() < 0.04, null,
-                                          { timeout: 2000 * cycle, polling: 20 }).catch(() => {});
-    first = await page.locator("x3d-canvas").screenshot();
-    if (!cycle || await page.evaluate(() => window.clockFraction()) < START_OF_CYCLE) break;
-  }
+  // the picture at the start of the cycle, when a salute is at rest, to compare with the hold
+  const first = await shotAt(page, cycle, 0.02, START_OF_CYCLE);
   // eight looks at the routed rotations, spread over one cycle of the slowest TimeSensor, so a
   // slow page start cannot make every look fall into a pause of the motion
   report.rotations = [];
@@ -139,19 +132,31 @@ async function look(page, report, index, file, name) {
     await sleep(cycle ? 1000 * cycle / 8 : 150);
     report.rotations.push(await page.evaluate(() => window.routedRotations()));
   }
-  // the picture at mid-cycle, the salute's hold, retaken like the first if it slipped out of the hold
-  let shot;
-  for (let attempt = 0; attempt < 3; attempt++) {
-    if (cycle) await page.waitForFunction(() => Math.abs(window.clockFraction() - 0.5) < 0.03, null,
-                                          { timeout: 2000 * cycle, polling: 20 }).catch(() => {});
-    shot = await page.locator("x3d-canvas").screenshot();
-    if (!cycle || Math.abs(await page.evaluate(() => window.clockFraction()) - 0.5) < HALF_HOLD) break;
-  }
+  // the picture at mid-cycle, the salute's hold
+  const shot = await shotAt(page, cycle, 0.5, HALF_HOLD);
   const screenshot = path.join(out, `${name}.x_ite.png`);
   fs.writeFileSync(screenshot, shot);
   report.screenshot = screenshot;
   report.coverage = await page.evaluate(png => window.coverage(png), shot.toString("base64"));
   report.changed = await page.evaluate(([a, b]) => window.changed(a, b), [first.toString("base64"), shot.toString("base64")]);
+}
+
+// The canvas when the slowest clock is at fraction `at` of its cycle (any time, without clocks). The
+// clocks are paused for the screenshot, which on a busy machine can take longer than the pose lasts,
+// and it is retaken if the pause still came more than `within` of a cycle from `at`.
+async function shotAt(page, cycle, at, within) {
+  let shot;
+  for (let attempt = 0; attempt < 3; attempt++) {
+    if (cycle) await page.waitForFunction(at => Math.abs(window.clockFraction() - at) < 0.03, at,
+                                          { timeout: 2000 * cycle, polling: 20 }).catch(() => {});
+    await page.evaluate(() => window.pauseClocks(true));
+    await page.evaluate(() => new Promise(done => requestAnimationFrame(() => requestAnimationFrame(done))));
+    const where = await page.evaluate(() => window.clockFraction());
+    shot = await page.locator("x3d-canvas").screenshot();
+    await page.evaluate(() => window.pauseClocks(false));
+    if (!cycle || Math.abs(where - at) < within) break;
+  }
+  return shot;
 }
 
 // A standalone page: X_ITE tells the x3d-canvas "load" or "error" when the page's own scene is done.
