@@ -10,7 +10,8 @@ Where the paper leaves room, the choices aim at joints that stay put when the fi
 posed (boundary_set): welded seams give S exactly, a loop of open edges where one part was cut
 from the other gives it whole, r0 comes from the surface area rather than the height the posture
 gives, and r grows until S has a few points.  Where parts are not joined, a part marked with a
-centre_from in poser-parts.tsv takes its centre from the parts' shapes instead (_centre_from):
+centre_from in poser-parts.tsv takes its centre from the parts' shapes instead (_centre_from), as
+does a shoulder or hip whose welded seam was cut beside the joint (_cut_beside_ball):
 the upper arm and the thigh from their own near ends (limb_end_centre), the knee and the elbow
 from the tips of the two bones (hinge_centre), all of which move with the parts however the
 figure is posed; the wrist, the ankle, the chest and the head from the middle of the parent's
@@ -48,6 +49,10 @@ RIM_REACH = 1  # a loop of open edges is a seam when it lies as near the other p
 END_DEPTH = 2.0  # a limb's end: the points this many of its radii from its tip
 SECTION_REACH = 2.0  # a cross-section's outline counts this many times S's own extent from its middle
 AXIS_DEPTH = 0.8  # a hip's centre lies this many of the thigh's radii below its top (bench/accuracy.py: 0.6-1.0)
+BALL_SOURCES = ("sphere", "axis")  # centre_from values of ball joints, whose centres lie on their limb's axis
+# a welded seam's middle this many of the limb's radii off its axis was cut beside the ball joint
+# (bench/accuracy.py: MakeHuman's shoulders and hips 0.41-0.54, the generated figures' at most 0.15)
+OFF_AXIS = 0.25
 FAR_APART_FRACTION = 0.08  # beyond this r the parts hardly touch: say so
 
 
@@ -284,12 +289,22 @@ def _boundary_joint(clouds: _Clouds, child: str, parent: str, name: str, r0: flo
     shape, confidence = judge_boundary(points, r, r0)
     centre, method = points.mean(axis=0), "welded" if closed else "boundary"
     how = clouds.figure.parts[child].centre_from
-    if not closed and how != "seam":
+    if how != "seam" and (not closed or _cut_beside_ball(clouds, child, points, how)):
         found = _centre_from(clouds, child, parent, points, how)
         if found is not None:
             centre, method = found, how
     return Joint(part=child, name=name, centre=centre, radius=r, boundary_size=len(points),
                  method=method, shape=shape, confidence=confidence, boundary=points)
+
+
+def _cut_beside_ball(clouds: _Clouds, child: str, seam: np.ndarray, how: str) -> bool:
+    """Whether a closed seam passes beside the limb's ball joint rather than through it.  The
+    joint lies on the bone, along the limb's axis; a seam whose middle lies off the axis (cut over
+    the deltoid's cap, or along the buttock's crease) is not where the limb turns."""
+    if how not in BALL_SOURCES:
+        return False
+    middle = seam.mean(axis=0)
+    return off_axis(clouds[child].points, _near_end(clouds, child, middle), middle) > OFF_AXIS
 
 
 def _centre_from(clouds: _Clouds, child: str, parent: str, seam: np.ndarray, how: str) -> np.ndarray | None:
@@ -353,8 +368,7 @@ def limb_end_centre(points: np.ndarray, near: np.ndarray, how: str) -> np.ndarra
     unposed one does, where the seam between parts that are not joined shifts as they turn
     against each other.  None when the points fix no sphere.
     """
-    middle, axis, along = _principal_axis(points, near)
-    radius = float(np.median(np.linalg.norm(points - middle - np.outer(along, axis), axis=1)))
+    middle, axis, along, radius = _limb_axis(points, near)
     if how == "axis":
         return middle + (along.max() - AXIS_DEPTH * radius) * axis
     end = points[along > along.max() - END_DEPTH * radius]
@@ -363,6 +377,19 @@ def limb_end_centre(points: np.ndarray, near: np.ndarray, how: str) -> np.ndarra
     if centre is None or np.linalg.norm(centre - end.mean(axis=0)) > END_DEPTH * radius:
         return None
     return centre
+
+
+def off_axis(points: np.ndarray, near: np.ndarray, point: np.ndarray) -> float:
+    """How far point lies from the limb's principal axis, in the limb's radii."""
+    middle, axis, _, radius = _limb_axis(points, near)
+    offset = point - middle
+    return float(np.linalg.norm(offset - (offset @ axis) * axis)) / radius
+
+
+def _limb_axis(points: np.ndarray, near: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """_principal_axis, and the limb's radius: the median distance of its points from the axis."""
+    middle, axis, along = _principal_axis(points, near)
+    return middle, axis, along, float(np.median(np.linalg.norm(points - middle - np.outer(along, axis), axis=1)))
 
 
 def hinge_centre(parent: np.ndarray, child: np.ndarray, child_near: np.ndarray) -> np.ndarray:

@@ -13,8 +13,9 @@ from conftest import (joint_errors, korean_models, require_shared, sample_figure
                       shared_models)
 from converter import tables
 from converter.errors import ConversionError
-from converter.extract_joints import (AXIS_DEPTH, extract_joints, hinge_centre, limb_end_centre, section_centre,
-                                     within_proportions)
+from converter import extract_joints as extract_joints_module
+from converter.extract_joints import (AXIS_DEPTH, extract_joints, hinge_centre, limb_end_centre, off_axis,
+                                     section_centre, within_proportions)
 from converter.formats import obj
 from converter.map_parts import map_parts
 from converter.model import Joint
@@ -93,6 +94,41 @@ def test_a_far_loop_of_open_edges_is_no_seam():
     _, skeleton = skeleton_of(figure.obj)
     errors = joint_errors(figure, skeleton)
     assert errors["lForeArm"] < 0.5 and errors["rForeArm"] < 0.5, (errors["lForeArm"], errors["rForeArm"])
+
+
+def test_welded_ball_joints_cut_beside_the_joint_come_from_the_limb(monkeypatch):
+    """MakeHuman's shoulder and hip seams, welded, are cut over the deltoid and along the buttock:
+    their middles lie 0.4-0.55 of the limb's radius off its axis, and 2.5-2.7 % of the height from
+    the authored joints.  Taken from the limbs' shapes, as on the unwelded figures, the joints come
+    within 2 %."""
+    figure = shared_figure("makehuman")
+    _, skeleton = skeleton_of(figure.obj)
+    errors = joint_errors(figure, skeleton)
+    monkeypatch.setattr(extract_joints_module, "OFF_AXIS", np.inf)
+    on_seam = joint_errors(figure, skeleton_of(figure.obj)[1])
+    for part, how in (("Shldr", "sphere"), ("Thigh", "axis")):
+        for side in "lr":
+            name = side + part
+            assert skeleton.joints[name].method == how and errors[name] < 2.0, (name, errors[name])
+            assert on_seam[name] > 2.4, "the test must see the seams' own middles"
+
+
+@pytest.mark.parametrize("name", ["welded", "posed"])
+def test_welded_ball_joints_cut_through_the_joint_keep_the_seam(name):
+    """The generated figures' seams go round their limbs, their middles on the limbs' axes: a
+    shoulder or hip there is the seam's middle, exactly where the generator put it."""
+    figure = sample_figure(name)
+    _, skeleton = skeleton_of(figure.obj)
+    errors = joint_errors(figure, skeleton)
+    for part in ("lShldr", "rShldr", "lThigh", "rThigh"):
+        assert skeleton.joints[part].method == "welded" and errors[part] < 0.01, (part, errors[part])
+
+
+def test_off_axis_is_measured_in_the_limbs_radii():
+    points = _tube(0.0, 10.0, radius=2.0)
+    near = np.array([0.0, 20.0, 0.0])
+    assert off_axis(points, near, np.array([0.0, 3.0, 0.0])) == pytest.approx(0.0, abs=1e-9)
+    assert off_axis(points, near, np.array([1.0, 9.0, 0.0])) == pytest.approx(0.5, rel=1e-6)
 
 
 def _capsule(rng, radius=1.0, length=6.0):

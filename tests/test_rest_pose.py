@@ -72,10 +72,13 @@ def test_unwelded_figures_come_back_to_the_same_rest(name, posture):
 
 
 def test_joints_on_welded_seams_are_not_found_again():
+    """MakeHuman's joints are its welded seams, or (shoulders and hips cut beside the joint) in the
+    limbs' own ends: the same in any posture, so settling leaves them as they are."""
     figure = figure_of(require_shared("models", "makehuman", "makehuman.obj"))
     posed, _ = posed_figure(figure, extract_joints(figure), POSTURES["seated"])
     skeleton = extract_joints(posed)
-    assert {joint.method for joint in skeleton.joints.values()} <= {"welded", "welded with waist"}
+    assert {joint.method for joint in skeleton.joints.values()} == {"welded", "welded with waist", "sphere", "axis"}
+    assert not any(joint.on_loose_seam for joint in skeleton.joints.values())
     assert settled(posed, skeleton, "hanim") is skeleton
 
 
