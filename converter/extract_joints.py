@@ -15,7 +15,8 @@ does a shoulder or hip whose welded seam was cut beside the joint (_cut_beside_b
 the upper arm and the thigh from their own near ends (limb_end_centre), the knee and the elbow
 from the tips of the two bones (hinge_centre), all of which move with the parts however the
 figure is posed; the wrist, the ankle, the chest and the head from the middle of the parent's
-cross-section at the seam (section_centre), which the density of S's vertices does not pull.
+cross-section at the seam (section_centre), which the density of S's vertices does not pull;
+the toes from the top of their seams (dorsal_centre).
 A bone that comes out longer than a human's (limb-proportions.tsv) is cut back, its top joint
 moved down it (within_proportions).
 """
@@ -53,6 +54,9 @@ BALL_SOURCES = ("sphere", "axis")  # centre_from values of ball joints, whose ce
 # a welded seam's middle this many of the limb's radii off its axis was cut beside the ball joint
 # (bench/accuracy.py: MakeHuman's shoulders and hips 0.41-0.54, the generated figures' at most 0.15)
 OFF_AXIS = 0.25
+# a toe's joint: the middle of its seam's points in this top fraction of the seam's depth toward the
+# ankle (bench/accuracy.py: 0.2-0.5 all do better than the whole seam; 0.3 the best)
+DORSAL_BAND = 0.3
 FAR_APART_FRACTION = 0.08  # beyond this r the parts hardly touch: say so
 
 
@@ -103,7 +107,8 @@ def extract_joints(figure: Figure, r0_fraction: float = R0_FRACTION) -> Skeleton
         if part.parent is None:
             continue
         r0 = seam_r0(figure, part, height, r0_fraction)
-        joints[part.name] = _boundary_joint(clouds, part.name, part.parent, part.joint, r0)
+        above = joints[part.parent].centre if part.parent in joints else None  # parents come first
+        joints[part.name] = _boundary_joint(clouds, part.name, part.parent, part.joint, r0, above)
         if joints[part.name].radius > FAR_APART_FRACTION * height:
             warnings.append(
                 f"{part.name} and {part.parent} do not touch: no vertices within {FAR_APART_FRACTION:.0%} of the "
@@ -279,7 +284,8 @@ def _distinct_rows(points: np.ndarray) -> np.ndarray:
     return points[np.sort(first)]
 
 
-def _boundary_joint(clouds: _Clouds, child: str, parent: str, name: str, r0: float) -> Joint:
+def _boundary_joint(clouds: _Clouds, child: str, parent: str, name: str, r0: float,
+                    above: np.ndarray | None = None) -> Joint:
     # a welded seam is told by the faces alone, and its S is the vertices both parts share: no
     # search, and no KD-tree, is needed
     points, r = _distinct_rows(clouds.figure.mesh.vertices[welded_vertices(clouds.figure, child, parent)]), r0
@@ -290,7 +296,7 @@ def _boundary_joint(clouds: _Clouds, child: str, parent: str, name: str, r0: flo
     centre, method = points.mean(axis=0), "welded" if closed else "boundary"
     how = clouds.figure.parts[child].centre_from
     if how != "seam" and (not closed or _cut_beside_ball(clouds, child, points, how)):
-        found = _centre_from(clouds, child, parent, points, how)
+        found = _centre_from(clouds, child, parent, points, how, above)
         if found is not None:
             centre, method = found, how
     return Joint(part=child, name=name, centre=centre, radius=r, boundary_size=len(points),
@@ -307,10 +313,13 @@ def _cut_beside_ball(clouds: _Clouds, child: str, seam: np.ndarray, how: str) ->
     return off_axis(clouds[child].points, _near_end(clouds, child, middle), middle) > OFF_AXIS
 
 
-def _centre_from(clouds: _Clouds, child: str, parent: str, seam: np.ndarray, how: str) -> np.ndarray | None:
-    """The joint's centre as the part's centre_from (poser-parts.tsv) has it, from the seam S and
-    the two parts' geometry; None when the geometry gives none."""
+def _centre_from(clouds: _Clouds, child: str, parent: str, seam: np.ndarray, how: str,
+                 above: np.ndarray | None = None) -> np.ndarray | None:
+    """The joint's centre as the part's centre_from (poser-parts.tsv) has it, from the seam S, the
+    two parts' geometry and the parent's own joint (above); None when these give none."""
     middle = seam.mean(axis=0)
+    if how == "dorsal":
+        return None if above is None else dorsal_centre(seam, clouds[child].points, above)
     if how == "ends":
         return hinge_centre(clouds[parent].points, clouds[child].points, _near_end(clouds, child, middle))
     if how == "section":
@@ -346,6 +355,26 @@ def section_centre(vertices: np.ndarray, triangles: np.ndarray, origin: np.ndarr
     if lengths.sum() <= 0:
         return None
     return lengths @ middles / lengths.sum()
+
+
+def dorsal_centre(seam: np.ndarray, points: np.ndarray, above: np.ndarray) -> np.ndarray | None:
+    """The middle of the seam's dorsal band: its points within DORSAL_BAND of its depth from its
+    top, the side toward the joint above (the ankle) square to the part's axis (the toe's length).
+
+    The metatarsal heads ride above the sole's fat pad, so a toe turns about a centre near the
+    top of the foot, not in the middle of the cut.  Both the ankle and the toe's axis move with
+    the foot, so a posed foot gives the centre the standing one does.  None when the joint above
+    lies on the toe's axis and shows no top.
+    """
+    middle = seam.mean(axis=0)
+    _, axis, _ = _principal_axis(points, middle)
+    toward = above - middle
+    up = toward - (toward @ axis) * axis
+    length = float(np.linalg.norm(up))
+    if not length > 1e-6 * float(np.linalg.norm(toward)):  # along the axis but for rounding
+        return None
+    depth = (seam - middle) @ (up / length)
+    return seam[depth >= depth.max() - DORSAL_BAND * np.ptp(depth)].mean(axis=0)
 
 
 def _near_end(clouds: _Clouds, child: str, seam: np.ndarray) -> np.ndarray:

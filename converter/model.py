@@ -126,10 +126,10 @@ class Joint:
     @property
     def on_loose_seam(self) -> bool:
         """Whether the centre comes from a seam between parts that are not joined (method
-        'boundary', or the root's 'boundary with <spine part>', and 'section', whose plane goes
-        through the seam), which shifts as the parts turn; 'welded', 'sphere', 'axis', 'ends' and
-        'centroid' centres are the same in any posture."""
-        return self.method.split()[0] in ("boundary", "section")
+        'boundary', or the root's 'boundary with <spine part>', 'section', whose plane goes
+        through the seam, and 'dorsal', the top of the seam), which shifts as the parts turn;
+        'welded', 'sphere', 'axis', 'ends' and 'centroid' centres are the same in any posture."""
+        return self.method.split()[0] in ("boundary", "section", "dorsal")
 
 
 @dataclass

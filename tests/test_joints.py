@@ -14,8 +14,8 @@ from conftest import (joint_errors, korean_models, require_shared, sample_figure
 from converter import tables
 from converter.errors import ConversionError
 from converter import extract_joints as extract_joints_module
-from converter.extract_joints import (AXIS_DEPTH, extract_joints, hinge_centre, limb_end_centre, off_axis,
-                                     section_centre, within_proportions)
+from converter.extract_joints import (AXIS_DEPTH, dorsal_centre, extract_joints, hinge_centre, limb_end_centre,
+                                     off_axis, section_centre, within_proportions)
 from converter.formats import obj
 from converter.map_parts import map_parts
 from converter.model import Joint
@@ -122,6 +122,37 @@ def test_welded_ball_joints_cut_through_the_joint_keep_the_seam(name):
     errors = joint_errors(figure, skeleton)
     for part in ("lShldr", "rShldr", "lThigh", "rThigh"):
         assert skeleton.joints[part].method == "welded" and errors[part] < 0.01, (part, errors[part])
+
+
+@pytest.mark.parametrize("name", korean_models())
+def test_toes_turn_near_the_top_of_the_foot(name):
+    """The authored toe joints lie 0.4-0.6 % of the height under the top of the toe (Mi's 1.2),
+    where the middle of the whole seam lies 1.2-3.2 % away: the top band of the seam comes within
+    0.75 %."""
+    figure = shared_figure(name)
+    _, skeleton = skeleton_of(figure.obj)
+    errors = joint_errors(figure, skeleton)
+    for toe in ("lToe", "rToe"):
+        whole = np.linalg.norm(skeleton.joints[toe].boundary.mean(axis=0) - figure.truth["joints"][toe])
+        assert skeleton.joints[toe].method == "dorsal" and errors[toe] < 0.75, (toe, errors[toe])
+        assert whole / figure.height * 100 > 1.2, "the test must see the whole seam's middle"
+
+
+def test_a_dorsal_centre_is_the_top_of_the_seam_toward_the_ankle():
+    """A toe along +Z whose seam is a ring of radius 1 round the origin, with the ankle above and
+    behind it: the top 0.3 of the ring's depth (y from 0.4 to 1) has its middle straight up, at
+    y = 0.69 (the mean of cos over |angle| < 0.41 pi); the centre moves rigidly with the foot."""
+    angles = np.linspace(0, 2 * np.pi, 400, endpoint=False)
+    seam = np.c_[np.sin(angles), np.cos(angles), np.zeros_like(angles)]
+    toe = np.r_[seam, seam + [0, 0, 4]]
+    ankle = np.array([0.0, 5.0, -6.0])
+    centre = dorsal_centre(seam, toe, ankle)
+    band = angles[np.cos(angles) >= 1 - 2 * extract_joints_module.DORSAL_BAND]
+    assert np.allclose(centre, [0, np.cos(band).mean(), 0], atol=1e-9), centre
+    q, _ = np.linalg.qr(np.random.default_rng(3).normal(size=(3, 3)))
+    shift = np.array([1.0, 2.0, 3.0])
+    assert np.allclose(dorsal_centre(seam @ q.T + shift, toe @ q.T + shift, q @ ankle + shift), q @ centre + shift)
+    assert dorsal_centre(seam, toe, np.array([0.0, 0.0, -6.0])) is None, "an ankle on the toe's axis shows no top"
 
 
 def test_off_axis_is_measured_in_the_limbs_radii():

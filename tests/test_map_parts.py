@@ -130,7 +130,7 @@ def test_map_file_adds_aliases_and_overrides_joints(makehuman, tmp_path):
     ('[parts.chest]\njoint = "l_tail"\n', "no H-Anim"),
     ('[other]\n', "unknown table"),
     ('[aliases\n', "not a valid part map"),
-    ('[parts.lThigh]\ncentre_from = "cup"\n', "centre_from must be one of seam, sphere, axis, ends, section"),
+    ('[parts.lThigh]\ncentre_from = "cup"\n', "centre_from must be one of seam, sphere, axis, ends, section, dorsal"),
 ])
 def test_bad_map_files(tmp_path, text, words):
     path = tmp_path / "bad.toml"

@@ -42,12 +42,12 @@ def test_json_report_is_the_skeleton(tmp_path, young):
     assert any(row["confidence"] < 0.5 for row in document["joints"]), "this figure has doubtful joints"
     # unwelded shoulders and hips lie in the upper arms' and thighs' ends (Young's thighs, reaching
     # into the buttock, cut back to a human's length), elbows between the bones' tips, wrists in the
-    # forearms' cross-sections, the toes on their seams
+    # forearms' cross-sections, the toes at the tops of their seams
     methods = {row["part"]: row["method"] for row in document["joints"]}
     assert methods["lShldr"] == methods["rShldr"] == "sphere", methods
     assert methods["lThigh"] == "axis cut to 1.25 x lShin" and methods["rThigh"] == "axis cut to 1.25 x rShin", methods
     assert methods["lForeArm"] == "ends", methods
-    assert methods["lHand"] == "section" and methods["lToe"] == "boundary", methods
+    assert methods["lHand"] == "section" and methods["lToe"] == "dorsal", methods
 
 
 def test_centres_are_in_the_outputs_frame(tmp_path, young):
