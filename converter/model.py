@@ -70,7 +70,9 @@ class Part:
     groups: list[str]
     end_site: str | None = None
     spine: bool = False
-    centre_from: str = "seam"  # or where else an unwelded joint's centre comes from (tables.CENTRE_SOURCES)
+    # or where else an unwelded joint's centre comes from (tables.CENTRE_SOURCES), as does a ball
+    # joint's where its welded seam lies off the limb's axis
+    centre_from: str = "seam"
     line: int | None = None
 
 
