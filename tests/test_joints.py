@@ -141,14 +141,14 @@ def test_toes_turn_near_the_top_of_the_foot(name):
 def test_a_dorsal_centre_is_the_top_of_the_seam_toward_the_ankle():
     """A toe along +Z whose seam is a ring of radius 1 round the origin, with the ankle above and
     behind it: the top 0.3 of the ring's depth (y from 0.4 to 1) has its middle straight up, at
-    y = 0.69 (the mean of cos over |angle| < 0.41 pi); the centre moves rigidly with the foot."""
+    y = 0.79 (the mean of cos over |angle| < 0.37 pi); the centre moves rigidly with the foot."""
     angles = np.linspace(0, 2 * np.pi, 400, endpoint=False)
     seam = np.c_[np.sin(angles), np.cos(angles), np.zeros_like(angles)]
     toe = np.r_[seam, seam + [0, 0, 4]]
     ankle = np.array([0.0, 5.0, -6.0])
     centre = dorsal_centre(seam, toe, ankle)
     band = angles[np.cos(angles) >= 1 - 2 * extract_joints_module.DORSAL_BAND]
-    assert np.allclose(centre, [0, np.cos(band).mean(), 0], atol=1e-9), centre
+    assert np.allclose(centre, [0, np.cos(band).mean(), 0], atol=1e-9) and centre[1] == pytest.approx(0.79, abs=0.01)
     q, _ = np.linalg.qr(np.random.default_rng(3).normal(size=(3, 3)))
     shift = np.array([1.0, 2.0, 3.0])
     assert np.allclose(dorsal_centre(seam @ q.T + shift, toe @ q.T + shift, q @ ankle + shift), q @ centre + shift)
