@@ -57,6 +57,9 @@ OFF_AXIS = 0.25
 # a toe's joint: the middle of its seam's points in this top fraction of the seam's depth toward the
 # ankle (bench/accuracy.py: 0.2-0.5 all do better than the whole seam; 0.3 the best)
 DORSAL_BAND = 0.3
+# the joint above a toe less than this far (radians) off the toe's axis shows no top to go by
+# (the Korean figures' ankles: 29-75 degrees)
+FLAT_ABOVE = np.radians(10)
 FAR_APART_FRACTION = 0.08  # beyond this r the parts hardly touch: say so
 
 
@@ -364,14 +367,14 @@ def dorsal_centre(seam: np.ndarray, points: np.ndarray, above: np.ndarray) -> np
     The metatarsal heads ride above the sole's fat pad, so a toe turns about a centre near the
     top of the foot, not in the middle of the cut.  Both the ankle and the toe's axis move with
     the foot, so a posed foot gives the centre the standing one does.  None when the joint above
-    lies on the toe's axis and shows no top.
+    lies within FLAT_ABOVE of the toe's axis and shows no top.
     """
     middle = seam.mean(axis=0)
     _, axis, _ = _principal_axis(points, middle)
     toward = above - middle
     up = toward - (toward @ axis) * axis
     length = float(np.linalg.norm(up))
-    if not length > 1e-6 * float(np.linalg.norm(toward)):  # along the axis but for rounding
+    if not length > np.sin(FLAT_ABOVE) * float(np.linalg.norm(toward)):
         return None
     depth = (seam - middle) @ (up / length)
     return seam[depth >= depth.max() - DORSAL_BAND * np.ptp(depth)].mean(axis=0)

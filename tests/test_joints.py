@@ -152,7 +152,9 @@ def test_a_dorsal_centre_is_the_top_of_the_seam_toward_the_ankle():
     q, _ = np.linalg.qr(np.random.default_rng(3).normal(size=(3, 3)))
     shift = np.array([1.0, 2.0, 3.0])
     assert np.allclose(dorsal_centre(seam @ q.T + shift, toe @ q.T + shift, q @ ankle + shift), q @ centre + shift)
-    assert dorsal_centre(seam, toe, np.array([0.0, 0.0, -6.0])) is None, "an ankle on the toe's axis shows no top"
+    for flat in (0.0, 0.5):  # 0 and 4.8 degrees off the toe's axis
+        assert dorsal_centre(seam, toe, np.array([0.0, flat, -6.0])) is None, "an ankle along the toe shows no top"
+    assert dorsal_centre(seam, toe, np.array([0.0, 1.5, -6.0])) is not None  # 14 degrees
 
 
 def test_off_axis_is_measured_in_the_limbs_radii():
