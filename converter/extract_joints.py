@@ -55,7 +55,7 @@ BALL_SOURCES = ("sphere", "axis")  # centre_from values of ball joints, whose ce
 # (bench/accuracy.py: MakeHuman's shoulders and hips 0.41-0.54, the generated figures' at most 0.15)
 OFF_AXIS = 0.25
 # a toe's joint: the middle of its seam's points in this top fraction of the seam's depth toward the
-# ankle (bench/accuracy.py: 0.2-0.5 all do better than the whole seam; 0.3 the best)
+# ankle (bench/accuracy.py: a pooled mean of 0.72 % at 0.3, 0.73-0.75 % at 0.2-0.5)
 DORSAL_BAND = 0.3
 # the joint above a toe less than this far (radians) off the toe's axis shows no top to go by
 # (the Korean figures' ankles: 29-75 degrees)
@@ -110,7 +110,8 @@ def extract_joints(figure: Figure, r0_fraction: float = R0_FRACTION) -> Skeleton
         if part.parent is None:
             continue
         r0 = seam_r0(figure, part, height, r0_fraction)
-        above = joints[part.parent].centre if part.parent in joints else None  # parents come first
+        # the parent's joint, found before its children's; the root's is found last, and no part needs it
+        above = joints[part.parent].centre if part.parent in joints else None
         joints[part.name] = _boundary_joint(clouds, part.name, part.parent, part.joint, r0, above)
         if joints[part.name].radius > FAR_APART_FRACTION * height:
             warnings.append(
