@@ -363,7 +363,8 @@ def section_centre(vertices: np.ndarray, triangles: np.ndarray, origin: np.ndarr
 
 def dorsal_centre(seam: np.ndarray, points: np.ndarray, above: np.ndarray) -> np.ndarray | None:
     """The middle of the seam's dorsal band: its points within DORSAL_BAND of its depth from its
-    top, the side toward the joint above (the ankle) square to the part's axis (the toe's length).
+    top, the side toward the parent's joint (above: the ankle, where the toe hangs from the foot)
+    square to the part's axis (the toe's length).
 
     The metatarsal heads ride above the sole's fat pad, so a toe turns about a centre near the
     top of the foot, not in the middle of the cut.  Both the ankle and the toe's axis move with
