@@ -14,7 +14,7 @@ centre_from in poser-parts.tsv takes its centre from the parts' shapes instead (
 does a shoulder or hip whose welded seam was cut beside the joint (_cut_beside_ball):
 the upper arm and the thigh from their own near ends (limb_end_centre), the knee and the elbow
 from the tips of the two bones (hinge_centre), all of which move with the parts however the
-figure is posed; the wrist, the ankle, the chest and the head from the middle of the parent's
+figure is posed; the wrist, the ankle, the chest and the head from the centroid of the parent's
 cross-section at the seam (section_centre), which the density of S's vertices does not pull;
 the toes from the top of their seams (dorsal_centre).
 A bone that comes out longer than a human's (limb-proportions.tsv) is cut back, its top joint
@@ -336,15 +336,32 @@ def _centre_from(clouds: _Clouds, child: str, parent: str, seam: np.ndarray, how
 
 def section_centre(vertices: np.ndarray, triangles: np.ndarray, origin: np.ndarray, normal: np.ndarray,
                    reach: float = np.inf) -> np.ndarray | None:
-    """The middle of the mesh's cross-section by the plane through origin square to normal: the
-    mean of the section's outline within reach of origin, weighted by length, so that it does not
-    lean toward where the mesh is dense.  None when the plane misses the mesh there, or when
-    normal gives no plane (parts that share their middle)."""
+    """The centroid of the mesh's cross-section by the plane through origin square to normal,
+    from its outline within reach of origin: the centre of the area it bounds, which neither where
+    the mesh's vertices crowd nor a long thin fold of the outline pulls.  None when the plane
+    misses the mesh there, or when normal gives no plane (parts that share their middle)."""
+    segments = section_outline(vertices, triangles, origin, normal, reach)
+    if segments is None:
+        return None
+    lengths = np.linalg.norm(segments[:, 1] - segments[:, 0], axis=1)
+    middle = lengths @ segments.mean(axis=1) / lengths.sum()
+    # a limb's or a trunk's section is star-shaped about its outline's middle, so the triangles
+    # fanned from it over the outline cover the section once, whichever way each edge runs
+    areas = np.linalg.norm(np.cross(segments[:, 0] - middle, segments[:, 1] - middle), axis=1)
+    if not areas.sum() > 0:
+        return middle
+    return areas @ ((middle + segments[:, 0] + segments[:, 1]) / 3) / areas.sum()
+
+
+def section_outline(vertices: np.ndarray, triangles: np.ndarray, origin: np.ndarray, normal: np.ndarray,
+                    reach: float = np.inf) -> np.ndarray | None:
+    """The segments (k x 2 x 3) where the plane through origin square to normal cuts the
+    triangles, those whose middles lie within reach of origin; None when there are none, or
+    when normal gives no plane."""
     length = float(np.linalg.norm(normal))
     if not length > 0:
         return None
-    normal = normal / length
-    height = (vertices - origin) @ normal
+    height = (vertices - origin) @ (normal / length)
     corners, above = height[triangles], height[triangles] > 0
     start, end = np.array([0, 1, 2]), np.array([1, 2, 0])  # a triangle's three edges
     crossing = above[:, start] != above[:, end]
@@ -354,11 +371,9 @@ def section_centre(vertices: np.ndarray, triangles: np.ndarray, origin: np.ndarr
     with np.errstate(divide="ignore", invalid="ignore"):  # edges the plane misses may lie in it
         points = vertices[a] + (vertices[b] - vertices[a]) * (ha / (ha - hb))[..., None]
     segments = points[crossing[cut]].reshape(-1, 2, 3)
-    middles, lengths = segments.mean(axis=1), np.linalg.norm(segments[:, 1] - segments[:, 0], axis=1)
-    lengths = lengths * (np.linalg.norm(middles - origin, axis=1) <= reach)
-    if lengths.sum() <= 0:
-        return None
-    return lengths @ middles / lengths.sum()
+    segments = segments[np.linalg.norm(segments.mean(axis=1) - origin, axis=1) <= reach]
+    lengths = np.linalg.norm(segments[:, 1] - segments[:, 0], axis=1)
+    return segments if lengths.sum() > 0 else None
 
 
 def dorsal_centre(seam: np.ndarray, points: np.ndarray, above: np.ndarray) -> np.ndarray | None:

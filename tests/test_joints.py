@@ -235,6 +235,19 @@ def test_a_section_centre_is_the_middle_of_the_cut_not_of_its_vertices():
         assert section_centre(vertices, triangles, seam.mean(axis=0), np.zeros(3)) is None
 
 
+def test_a_section_centre_is_the_centre_of_the_area_not_of_the_outline():
+    """A unit square with a spike 1 long and 0.02 wide: the spike adds a third of the outline's
+    length, which puts the outline's middle at x = 0.337, but only 0.02 of the area, whose centre
+    lies at x = 0.02 / 1.02."""
+    outline = np.array([(-0.5, -0.5), (0.5, -0.5), (0.5, -0.01), (1.5, -0.01), (1.5, 0.01), (0.5, 0.01),
+                        (0.5, 0.5), (-0.5, 0.5)])
+    n = len(outline)
+    vertices = np.concatenate([np.c_[outline[:, 0], np.full(n, y), outline[:, 1]] for y in (0.0, 2.0)])
+    triangles = np.array([t for i in range(n) for t in ((i, (i + 1) % n, n + (i + 1) % n), (i, n + (i + 1) % n, n + i))])
+    centre = section_centre(vertices, triangles, np.array([0.0, 1.0, 0.0]), np.array([0.0, 1.0, 0.0]))
+    assert np.allclose(centre, [0.02 / 1.02, 1.0, 0.0], atol=1e-9), centre
+
+
 def _joint(part: str, name: str, y: float, method: str) -> Joint:
     return Joint(part=part, name=name, centre=np.array([0.0, y, 0.0]), radius=1.0, boundary_size=10, method=method)
 
