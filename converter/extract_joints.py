@@ -341,9 +341,9 @@ def section_centre(vertices: np.ndarray, triangles: np.ndarray, origin: np.ndarr
     the mesh's vertices crowd nor a long thin fold of the outline pulls.  None when the plane
     misses the mesh there, or when normal gives no plane (parts that share their middle)."""
     segments = section_outline(vertices, triangles, origin, normal, reach)
-    if segments is None:
-        return None
     lengths = np.linalg.norm(segments[:, 1] - segments[:, 0], axis=1)
+    if not lengths.sum() > 0:
+        return None
     middle = lengths @ segments.mean(axis=1) / lengths.sum()
     # a limb's or a trunk's section is star-shaped about its outline's middle, so the triangles
     # fanned from it over the outline cover the section once, whichever way each edge runs
@@ -354,13 +354,12 @@ def section_centre(vertices: np.ndarray, triangles: np.ndarray, origin: np.ndarr
 
 
 def section_outline(vertices: np.ndarray, triangles: np.ndarray, origin: np.ndarray, normal: np.ndarray,
-                    reach: float = np.inf) -> np.ndarray | None:
+                    reach: float = np.inf) -> np.ndarray:
     """The segments (k x 2 x 3) where the plane through origin square to normal cuts the
-    triangles, those whose middles lie within reach of origin; None when there are none, or
-    when normal gives no plane."""
+    triangles, those whose middles lie within reach of origin; none when normal gives no plane."""
     length = float(np.linalg.norm(normal))
     if not length > 0:
-        return None
+        return np.empty((0, 2, 3))
     height = (vertices - origin) @ (normal / length)
     corners, above = height[triangles], height[triangles] > 0
     start, end = np.array([0, 1, 2]), np.array([1, 2, 0])  # a triangle's three edges
@@ -371,9 +370,7 @@ def section_outline(vertices: np.ndarray, triangles: np.ndarray, origin: np.ndar
     with np.errstate(divide="ignore", invalid="ignore"):  # edges the plane misses may lie in it
         points = vertices[a] + (vertices[b] - vertices[a]) * (ha / (ha - hb))[..., None]
     segments = points[crossing[cut]].reshape(-1, 2, 3)
-    segments = segments[np.linalg.norm(segments.mean(axis=1) - origin, axis=1) <= reach]
-    lengths = np.linalg.norm(segments[:, 1] - segments[:, 0], axis=1)
-    return segments if lengths.sum() > 0 else None
+    return segments[np.linalg.norm(segments.mean(axis=1) - origin, axis=1) <= reach]
 
 
 def dorsal_centre(seam: np.ndarray, points: np.ndarray, above: np.ndarray) -> np.ndarray | None:
