@@ -4,7 +4,8 @@
 
 For every figure in ../shared/models and samples/, and for posed and unwelded variants of them,
 each joint's distance to its authored (or generated) centre in % of the figure's height: the
-median and the worst joint per figure, for
+median and the worst joint per figure, and pooled over every joint of the shared figures'
+cases, for
 
   (a) the literal method, implemented here as the reference: r0 = 1 % of the height, doubled
       until the boundary set S is not empty, centre = mean of S;
@@ -45,6 +46,7 @@ class Case:
     mesh_figure: object
     truth: dict[str, np.ndarray]
     height: float
+    shared: bool = False  # one of ../shared/models, or posed or unwelded from one
 
 
 def literal_centres(figure) -> dict[str, np.ndarray]:
@@ -90,14 +92,14 @@ def shared_cases(postures: list[str]) -> list[Case]:
         skip = set(truth.get("skip", []))
         centres = {p: np.array(c) for p, c in truth["joints"].items()}
         scored = lambda c: {p: v for p, v in c.items() if p not in skip and p in figure.parts}  # noqa: E731
-        cases.append(Case(folder.name, "rest", figure, scored(centres), truth["height"]))
+        cases.append(Case(folder.name, "rest", figure, scored(centres), truth["height"], shared=True))
         if _is_welded(figure):
             loose = map_parts(unwelded(figure))
-            cases.append(Case(folder.name, "unwelded", loose, scored(centres), truth["height"]))
+            cases.append(Case(folder.name, "unwelded", loose, scored(centres), truth["height"], shared=True))
         skeleton = skeleton_from(centres, centres.get("hip", figure.mesh.vertices.mean(axis=0)), figure)
         for name in postures:
             posed, moved = posed_figure(figure, skeleton, POSTURES[name])
-            cases.append(Case(folder.name, name, posed, scored(moved), truth["height"]))
+            cases.append(Case(folder.name, name, posed, scored(moved), truth["height"], shared=True))
     return cases
 
 
@@ -131,8 +133,10 @@ def _is_welded(figure) -> bool:
     return bool((counts > 1).any())
 
 
-def run(cases: list[Case]) -> list[dict]:
-    rows = []
+def run(cases: list[Case]) -> tuple[list[dict], dict[str, list[float]]]:
+    """One row per case (median and worst joint of each method), and each method's errors over
+    every joint of the shared figures' cases, pooled."""
+    rows, pooled = [], {"literal": [], "project": []}
     for case in cases:
         row = {"figure": case.figure, "variant": case.variant}
         for method, centres in (("literal", literal_centres(case.mesh_figure)), ("project", project_centres(case.mesh_figure))):
@@ -142,8 +146,19 @@ def run(cases: list[Case]) -> list[dict]:
             row[f"{method} median"] = round(float(np.median(list(found.values()))), 6)
             row[f"{method} worst"] = found[worst]
             row[f"{method} worst joint"] = worst
+            if case.shared:
+                pooled[method] += found.values()
         rows.append(row)
-    return rows
+    return rows, pooled
+
+
+def pooled_summary(pooled: dict[str, list[float]]) -> str:
+    """The shared figures' joints of every case together, the figure the method's changes are judged by."""
+    lines = ["| pooled shared-figure joints | count | median | mean | above 2.5 % | worst |", "|---|---|---|---|---|---|"]
+    for method, found in pooled.items():
+        e = np.array(found)
+        lines.append(f"| {method} | {e.size} | {np.median(e):.3f} | {e.mean():.4f} | {np.mean(e > 2.5):.1%} | {e.max():.2f} |")
+    return "\n".join(lines) + "\n"
 
 
 def markdown(rows: list[dict]) -> str:
@@ -164,8 +179,8 @@ def main(argv=None) -> int:
     parser.add_argument("--quick", action="store_true", help="rest poses only")
     args = parser.parse_args(argv)
     postures = [] if args.quick else list(POSTURES)
-    rows = run(shared_cases(postures) + sample_cases(postures))
-    table = markdown(rows)
+    rows, pooled = run(shared_cases(postures) + sample_cases(postures))
+    table = markdown(rows) + "\n" + pooled_summary(pooled)
     print(table)
     Path(args.out).write_text("Joint error in % of the figure's height (median, worst joint).\n\n" + table)
     with open(args.csv, "w", newline="") as f:
