@@ -17,6 +17,8 @@ from the tips of the two bones (hinge_centre), all of which move with the parts 
 figure is posed; the wrist, the ankle, the chest and the head from the centroid of the parent's
 cross-section at the seam (section_centre), which the density of S's vertices does not pull;
 the toes from the top of their seams (dorsal_centre).
+A limb's axis, for all of these, is its centre line (centre_line): the line through the middles of
+its own cross-sections, which neither where its vertices crowd nor how they are spaced can tilt.
 A bone that comes out longer than a human's (limb-proportions.tsv) is cut back, its top joint
 moved down it (within_proportions).
 """
@@ -49,11 +51,15 @@ WELD_TOLERANCE = 1e-6  # vertices of two parts this fraction of r0 apart are one
 RIM_REACH = 1  # a loop of open edges is a seam when it lies as near the other part as S does
 END_DEPTH = 2.0  # a limb's end: the points this many of its radii from its tip
 SECTION_REACH = 2.0  # a cross-section's outline counts this many times S's own extent from its middle
-AXIS_DEPTH = 0.8  # a hip's centre lies this many of the thigh's radii below its top (bench/accuracy.py: 0.6-1.0)
+# a hip's centre lies this many of the thigh's radii below its top (bench/accuracy.py: at 0.7 Hyun's
+# hips come 2.58 % of the height from the authored ones and Ru's median to 0.58; at 0.9 the pooled
+# mean goes from 0.713 to 0.723 %)
+AXIS_DEPTH = 0.8
 BALL_SOURCES = ("sphere", "axis")  # centre_from values of ball joints, whose centres lie on their limb's axis
-# a welded seam's middle this many of the limb's radii off its axis was cut beside the ball joint
-# (bench/accuracy.py: MakeHuman's shoulders and hips 0.41-0.54, the generated figures' at most 0.15)
-OFF_AXIS = 0.25
+# a welded seam's middle this many of the limb's radii off its axis (centre_line) was cut beside
+# the ball joint (bench/accuracy.py: MakeHuman's shoulders and hips 0.27-0.87, the generated
+# figures' at most 0.12)
+OFF_AXIS = 0.2
 # a toe's joint: the middle of its seam's points in this top fraction of the seam's depth toward the
 # ankle (bench/accuracy.py: a pooled mean of 0.72 % at 0.3, 0.73-0.75 % at 0.2-0.5)
 DORSAL_BAND = 0.3
@@ -61,6 +67,12 @@ DORSAL_BAND = 0.3
 # (the Korean figures' ankles: 29-75 degrees)
 FLAT_ABOVE = np.radians(10)
 FAR_APART_FRACTION = 0.08  # beyond this r the parts hardly touch: say so
+# cross-sections along a limb through whose middles its centre line runs (bench/accuracy.py: a
+# pooled mean of 0.713 % with 29, 0.715 with 10, 0.713 with 59)
+CENTRE_LINE_SECTIONS = 29
+# a limb's rounded ends, this many of its radii deep, are left out of its centre line: there its
+# sections shrink to the tip (bench/accuracy.py: pooled means of 0.712-0.714 % at 0.5-1.5)
+CAP_DEPTH = 0.5
 
 
 @dataclass
@@ -147,6 +159,12 @@ class _Clouds(dict):
     def loops(self, name: str) -> list[np.ndarray]:
         """The positions of each loop of the part's open edges."""
         return [self.figure.mesh.vertices[loop] for loop in rim_loops(self.figure, self.figure.parts[name])]
+
+    @functools.lru_cache(maxsize=None)
+    def line(self, name: str) -> tuple[np.ndarray, np.ndarray]:
+        """The part's centre line, as a point on it and its direction."""
+        mesh = self.figure.mesh
+        return centre_line(mesh.vertices, mesh.triangles(self.figure.parts[name].faces), self[name].points)
 
     __hash__ = object.__hash__
 
@@ -314,7 +332,7 @@ def _cut_beside_ball(clouds: _Clouds, child: str, seam: np.ndarray, how: str) ->
     if how not in BALL_SOURCES:
         return False
     middle = seam.mean(axis=0)
-    return off_axis(clouds[child].points, _near_end(clouds, child, middle), middle) > OFF_AXIS
+    return off_axis(clouds[child].points, _near_end(clouds, child, middle), middle, clouds.line(child)) > OFF_AXIS
 
 
 def _centre_from(clouds: _Clouds, child: str, parent: str, seam: np.ndarray, how: str,
@@ -323,15 +341,16 @@ def _centre_from(clouds: _Clouds, child: str, parent: str, seam: np.ndarray, how
     two parts' geometry and the parent's own joint (above); None when these give none."""
     middle = seam.mean(axis=0)
     if how == "dorsal":
-        return None if above is None else dorsal_centre(seam, clouds[child].points, above)
+        return None if above is None else dorsal_centre(seam, clouds[child].points, above, clouds.line(child))
     if how == "ends":
-        return hinge_centre(clouds[parent].points, clouds[child].points, _near_end(clouds, child, middle))
+        return hinge_centre(clouds[parent].points, clouds[child].points, _near_end(clouds, child, middle),
+                            (clouds.line(parent), clouds.line(child)))
     if how == "section":
         mesh = clouds.figure.mesh
         across = clouds[child].points.mean(axis=0) - clouds[parent].points.mean(axis=0)
         reach = SECTION_REACH * float(np.linalg.norm(seam - middle, axis=1).max())
         return section_centre(mesh.vertices, mesh.triangles(clouds.figure.parts[parent].faces), middle, across, reach)
-    return limb_end_centre(clouds[child].points, _near_end(clouds, child, middle), how)
+    return limb_end_centre(clouds[child].points, _near_end(clouds, child, middle), how, clouds.line(child))
 
 
 def section_centre(vertices: np.ndarray, triangles: np.ndarray, origin: np.ndarray, normal: np.ndarray,
@@ -340,7 +359,12 @@ def section_centre(vertices: np.ndarray, triangles: np.ndarray, origin: np.ndarr
     from its outline within reach of origin: the centre of the area it bounds, which neither where
     the mesh's vertices crowd nor a long thin fold of the outline pulls.  None when the plane
     misses the mesh there, or when normal gives no plane (parts that share their middle)."""
-    segments = section_outline(vertices, triangles, origin, normal, reach)
+    return outline_centre(section_outline(vertices, triangles, origin, normal, reach))
+
+
+def outline_centre(segments: np.ndarray) -> np.ndarray | None:
+    """The centre of the area a cross-section's outline (k x 2 x 3 segments) bounds; None when
+    it has no length."""
     lengths = np.linalg.norm(segments[:, 1] - segments[:, 0], axis=1)
     if not lengths.sum() > 0:
         return None
@@ -360,8 +384,17 @@ def section_outline(vertices: np.ndarray, triangles: np.ndarray, origin: np.ndar
     length = float(np.linalg.norm(normal))
     if not length > 0:
         return np.empty((0, 2, 3))
-    height = (vertices - origin) @ (normal / length)
-    corners, above = height[triangles], height[triangles] > 0
+    segments, _ = _plane_cut(vertices, triangles, origin, normal / length)
+    return segments[np.linalg.norm(segments.mean(axis=1) - origin, axis=1) <= reach]
+
+
+def _plane_cut(vertices: np.ndarray, triangles: np.ndarray, origin: np.ndarray,
+               normal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The segments (k x 2 x 3) where the plane through origin square to the unit normal cuts
+    the triangles, and for each segment's two ends the mesh edge it lies on (k x 2 x 2, the edge's
+    vertex indices in order)."""
+    corners = (vertices[triangles] - origin) @ normal
+    above = corners > 0
     start, end = np.array([0, 1, 2]), np.array([1, 2, 0])  # a triangle's three edges
     crossing = above[:, start] != above[:, end]
     cut = crossing.sum(axis=1) == 2
@@ -369,11 +402,49 @@ def section_outline(vertices: np.ndarray, triangles: np.ndarray, origin: np.ndar
     ha, hb = corners[cut][:, start], corners[cut][:, end]
     with np.errstate(divide="ignore", invalid="ignore"):  # edges the plane misses may lie in it
         points = vertices[a] + (vertices[b] - vertices[a]) * (ha / (ha - hb))[..., None]
-    segments = points[crossing[cut]].reshape(-1, 2, 3)
-    return segments[np.linalg.norm(segments.mean(axis=1) - origin, axis=1) <= reach]
+    edges = np.sort(np.stack([a, b], axis=-1), axis=-1)[crossing[cut]]
+    return points[crossing[cut]].reshape(-1, 2, 3), edges.reshape(-1, 2, 2)
 
 
-def dorsal_centre(seam: np.ndarray, points: np.ndarray, above: np.ndarray) -> np.ndarray | None:
+def centre_line(vertices: np.ndarray, triangles: np.ndarray, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A limb's centre line, as its middle and its unit direction: the line through the centres
+    of the limb's cross-sections square to its principal axis, between its rounded ends
+    (CAP_DEPTH), of those its own surface (the triangles, on the vertices, whose corners are the
+    limb's points) closes.
+
+    A bone runs through the middle of its limb's sections.  The principal axis of the points leans
+    toward where they crowd (a knee's folds, a buttock's curve) and is turned by how they are
+    spaced; the sections' centres are not.  A section that meets an open edge (a welded seam, a
+    cut the limb does not close) is partial and is left out.  The principal axis when fewer than
+    three sections are closed.
+    """
+    middle, axis, along = _principal_axis(points, points.mean(axis=0))
+    cap = CAP_DEPTH * float(np.median(np.linalg.norm(points - middle - np.outer(along, axis), axis=1)))
+    if not along.max() - along.min() > 2 * cap:
+        return middle, axis
+    # each plane need only look at the triangles that reach across its depth (and, lest rounding
+    # drop one of an edge's two faces, at those that all but reach it)
+    depths = (vertices[triangles] - middle) @ axis
+    nearest, farthest = depths.min(axis=1), depths.max(axis=1)
+    slack = 1e-9 * float(along.max() - along.min())
+    centres = []
+    for depth in np.linspace(along.min() + cap, along.max() - cap, CENTRE_LINE_SECTIONS):
+        across = triangles[(nearest <= depth + slack) & (farthest >= depth - slack)]
+        segments, edges = _plane_cut(vertices, across, middle + depth * axis, axis)
+        # on a closed section every edge the plane crosses is crossed by both faces that share it
+        _, faces_crossing = np.unique(edges.reshape(-1, 2), axis=0, return_counts=True)
+        centre = outline_centre(segments) if len(segments) and np.all(faces_crossing == 2) else None
+        if centre is not None:
+            centres.append(centre)
+    if len(centres) < 3:
+        return middle, axis
+    centres = np.array(centres)
+    middle = centres.mean(axis=0)
+    return middle, np.linalg.svd(centres - middle, full_matrices=False)[2][0]
+
+
+def dorsal_centre(seam: np.ndarray, points: np.ndarray, above: np.ndarray,
+                  line: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray | None:
     """The middle of the seam's dorsal band: its points within DORSAL_BAND of its depth from its
     top, the side toward the parent's joint (above: the ankle, where the toe hangs from the foot)
     square to the part's axis (the toe's length).
@@ -381,10 +452,11 @@ def dorsal_centre(seam: np.ndarray, points: np.ndarray, above: np.ndarray) -> np
     The metatarsal heads ride above the sole's fat pad, so a toe turns about a centre near the
     top of the foot, not in the middle of the cut.  Both the ankle and the toe's axis move with
     the foot, so a posed foot gives the centre the standing one does.  None when the joint above
-    lies within FLAT_ABOVE of the toe's axis and shows no top.
+    lies within FLAT_ABOVE of the toe's axis and shows no top.  The axis is the toe's centre line
+    when ``line`` gives it (centre_line), else its points' principal axis.
     """
     middle = seam.mean(axis=0)
-    _, axis, _ = _principal_axis(points, middle)
+    _, axis, _ = _principal_axis(points, middle, line)
     toward = above - middle
     up = toward - (toward @ axis) * axis
     length = float(np.linalg.norm(up))
@@ -404,17 +476,19 @@ def _near_end(clouds: _Clouds, child: str, seam: np.ndarray) -> np.ndarray:
     return 2 * middle - np.mean([clouds[name].points.mean(axis=0) for name in below], axis=0)
 
 
-def limb_end_centre(points: np.ndarray, near: np.ndarray, how: str) -> np.ndarray | None:
+def limb_end_centre(points: np.ndarray, near: np.ndarray, how: str,
+                    line: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray | None:
     """The centre of a limb's end nearer ``near``, from the limb alone: 'sphere', the centre of
     the sphere that best fits the points within END_DEPTH of the limb's radii from that end; 'axis',
-    the point on the limb's principal axis AXIS_DEPTH radii in from the end.
+    the point on the limb's axis AXIS_DEPTH radii in from the end.  The axis is ``line`` (the
+    limb's centre line) when given, else the points' principal axis.
 
     The head of a long bone turns in its socket about a centre inside the limb, not on the seam.
     Taken from the limb alone, the centre moves with the limb: a posed limb gives the centre the
     unposed one does, where the seam between parts that are not joined shifts as they turn
     against each other.  None when the points fix no sphere.
     """
-    middle, axis, along, radius = _limb_axis(points, near)
+    middle, axis, along, radius = _limb_axis(points, near, line)
     if how == "axis":
         return middle + (along.max() - AXIS_DEPTH * radius) * axis
     end = points[along > along.max() - END_DEPTH * radius]
@@ -425,20 +499,23 @@ def limb_end_centre(points: np.ndarray, near: np.ndarray, how: str) -> np.ndarra
     return centre
 
 
-def off_axis(points: np.ndarray, near: np.ndarray, point: np.ndarray) -> float:
-    """How far point lies from the limb's principal axis, in the limb's radii."""
-    middle, axis, _, radius = _limb_axis(points, near)
+def off_axis(points: np.ndarray, near: np.ndarray, point: np.ndarray,
+             line: tuple[np.ndarray, np.ndarray] | None = None) -> float:
+    """How far point lies from the limb's axis (``line``, else its principal axis), in the limb's radii."""
+    middle, axis, _, radius = _limb_axis(points, near, line)
     offset = point - middle
     return float(np.linalg.norm(offset - (offset @ axis) * axis)) / radius
 
 
-def _limb_axis(points: np.ndarray, near: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+def _limb_axis(points: np.ndarray, near: np.ndarray,
+               line: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
     """_principal_axis, and the limb's radius: the median distance of its points from the axis."""
-    middle, axis, along = _principal_axis(points, near)
+    middle, axis, along = _principal_axis(points, near, line)
     return middle, axis, along, float(np.median(np.linalg.norm(points - middle - np.outer(along, axis), axis=1)))
 
 
-def hinge_centre(parent: np.ndarray, child: np.ndarray, child_near: np.ndarray) -> np.ndarray:
+def hinge_centre(parent: np.ndarray, child: np.ndarray, child_near: np.ndarray,
+                 lines: tuple[tuple[np.ndarray, np.ndarray] | None, ...] = (None, None)) -> np.ndarray:
     """The hinge between two long bones (thigh and shin, upper arm and forearm), from the tips of
     their principal axes where they meet.
 
@@ -446,25 +523,33 @@ def hinge_centre(parent: np.ndarray, child: np.ndarray, child_near: np.ndarray) 
     they overlap or leave a gap, so the hinge is the middle of the two tips.  Bent by R (the turn
     from the parent's axis to the child's), the child's tip b, which lay as far beyond the hinge c
     as the parent's tip a lies before it, has turned about c: b = c + R (c - a), so
-    (I + R) c = b + R a, which is the middle of the tips again when straight.
+    (I + R) c = b + R a, which is the middle of the tips again when straight.  ``lines`` gives the
+    bones' centre lines, where known, for their principal axes.
     """
-    (a, toward_child), (b, toward_parent) = _axis_tip(parent, child.mean(axis=0)), _axis_tip(child, child_near)
+    (a, toward_child), (b, toward_parent) = (_axis_tip(parent, child.mean(axis=0), lines[0]),
+                                             _axis_tip(child, child_near, lines[1]))
     turn = least_turn(toward_child, -toward_parent)
     return np.linalg.lstsq(np.eye(3) + turn, b + turn @ a, rcond=None)[0]
 
 
-def _axis_tip(points: np.ndarray, toward: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Where the part's principal axis leaves it at the end nearer ``toward`` (as far along the
-    axis as the part's farthest point goes), and the axis's unit direction toward that end."""
-    middle, axis, along = _principal_axis(points, toward)
+def _axis_tip(points: np.ndarray, toward: np.ndarray,
+              line: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Where the part's axis leaves it at the end nearer ``toward`` (as far along the axis as the
+    part's farthest point goes), and the axis's unit direction toward that end."""
+    middle, axis, along = _principal_axis(points, toward, line)
     return middle + along.max() * axis, axis
 
 
-def _principal_axis(points: np.ndarray, toward: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _principal_axis(points: np.ndarray, toward: np.ndarray,
+                    line: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The points' middle, their principal axis (unit, turned toward ``toward``) and how far
-    along it each point lies from the middle."""
-    middle = points.mean(axis=0)
-    axis = np.linalg.svd(points - middle, full_matrices=False)[2][0]
+    along it each point lies from the middle; or the same for ``line``, a middle and a direction
+    given instead."""
+    if line is not None:
+        middle, axis = line
+    else:
+        middle = points.mean(axis=0)
+        axis = np.linalg.svd(points - middle, full_matrices=False)[2][0]
     if np.dot(toward - middle, axis) < 0:
         axis = -axis
     return middle, axis, (points - middle) @ axis

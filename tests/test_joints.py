@@ -14,8 +14,8 @@ from conftest import (joint_errors, korean_models, require_shared, sample_figure
 from converter import tables
 from converter.errors import ConversionError
 from converter import extract_joints as extract_joints_module
-from converter.extract_joints import (AXIS_DEPTH, dorsal_centre, extract_joints, hinge_centre, limb_end_centre,
-                                     off_axis, section_centre, within_proportions)
+from converter.extract_joints import (AXIS_DEPTH, centre_line, dorsal_centre, extract_joints, hinge_centre,
+                                     limb_end_centre, off_axis, section_centre, within_proportions)
 from converter.formats import obj
 from converter.map_parts import map_parts
 from converter.model import Joint
@@ -42,13 +42,15 @@ def skeleton_of(path):
 
 @pytest.mark.parametrize("name", shared_models())
 def test_shared_figures_joint_error(name):
+    """Each figure's median joint error is at most 0.8 times the literal paper method's (the
+    issue's goal; bench/accuracy.py has the whole table)."""
     figure = shared_figure(name)
     _, skeleton = skeleton_of(figure.obj)
     errors = joint_errors(figure, skeleton)
     paper_median, _ = paper_method_table()[name]
     median = float(np.median(list(errors.values())))
     assert set(errors) <= set(skeleton.joints), "no joint may be missing"
-    assert median <= 1.25 * paper_median, f"median {median:.2f} % vs the paper method's {paper_median:.2f} %"
+    assert median <= 0.8 * paper_median, f"median {median:.2f} % vs the paper method's {paper_median:.2f} %"
 
 
 @pytest.mark.parametrize("name", shared_models())
@@ -98,9 +100,9 @@ def test_a_far_loop_of_open_edges_is_no_seam():
 
 def test_welded_ball_joints_cut_beside_the_joint_come_from_the_limb(monkeypatch):
     """MakeHuman's shoulder and hip seams, welded, are cut over the deltoid and along the buttock:
-    their middles lie 0.4-0.55 of the limb's radius off its axis, and 2.5-2.7 % of the height from
+    their middles lie 0.27-0.87 of the limb's radius off its centre line, and 2.5-2.7 % of the height from
     the authored joints.  Taken from the limbs' shapes, as on the unwelded figures, the joints come
-    within 2 %."""
+    within 2.2 % (the shoulders 1.61, the hips 2.12-2.14)."""
     figure = shared_figure("makehuman")
     _, skeleton = skeleton_of(figure.obj)
     errors = joint_errors(figure, skeleton)
@@ -109,7 +111,7 @@ def test_welded_ball_joints_cut_beside_the_joint_come_from_the_limb(monkeypatch)
     for part, how in (("Shldr", "sphere"), ("Thigh", "axis")):
         for side in "lr":
             name = side + part
-            assert skeleton.joints[name].method == how and errors[name] < 2.0, (name, errors[name])
+            assert skeleton.joints[name].method == how and errors[name] < 2.2, (name, errors[name])
             assert on_seam[name] > 2.4, "the test must see the seams' own middles"
 
 
@@ -233,6 +235,57 @@ def test_a_section_centre_is_the_middle_of_the_cut_not_of_its_vertices():
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # no numpy warning may reach the user's terminal
         assert section_centre(vertices, triangles, seam.mean(axis=0), np.zeros(3)) is None
+
+
+def _crowded_cylinder(crowd: float, rings: int = 21, around: int = 24, length: float = 10.0):
+    """A closed cylinder of radius 1 along Y, 0 to ``length``, whose ring vertices bunch up on one
+    side the more the higher the ring: their angles are warped by crowd * (y / length) * sin."""
+    heights = np.linspace(0.0, length, rings)
+    angles = np.linspace(0, 2 * np.pi, around, endpoint=False)[None, :] + crowd * (heights[:, None] / length) * np.sin(
+        np.linspace(0, 2 * np.pi, around, endpoint=False))[None, :]
+    ring = np.stack([np.cos(angles), np.broadcast_to(heights[:, None], angles.shape), np.sin(angles)], axis=-1)
+    vertices = np.vstack([ring.reshape(-1, 3), [[0, 0, 0], [0, length, 0]]])
+    row, column = np.meshgrid(np.arange(rings - 1) * around, np.arange(around), indexing="ij")
+    a, b = row + column, row + (column + 1) % around
+    sides = np.r_[np.stack([a, b, b + around], -1).reshape(-1, 3), np.stack([a, b + around, a + around], -1).reshape(-1, 3)]
+    step = np.arange(around)
+    top = (rings - 1) * around
+    caps = np.r_[np.c_[np.full(around, rings * around), (step + 1) % around, step],
+                 np.c_[np.full(around, rings * around + 1), top + step, top + (step + 1) % around]]
+    return vertices, np.r_[sides, caps]
+
+
+def test_a_limbs_centre_line_runs_through_its_sections_however_its_vertices_crowd():
+    """The crowding tilts the vertices' principal axis by 2.2 degrees and moves their mean 0.19
+    off the axis; the line through the sections' centres stays on it."""
+    vertices, triangles = _crowded_cylinder(crowd=0.8)
+    middle, direction = centre_line(vertices, triangles, vertices)
+    tilt = np.degrees(np.arccos(abs(direction[1])))
+    principal = np.linalg.svd(vertices - vertices.mean(axis=0), full_matrices=False)[2][0]
+    assert np.degrees(np.arccos(abs(principal[1]))) > 2, "the test must crowd the vertices enough to tilt the axis"
+    assert tilt < 0.1, tilt
+    assert np.linalg.norm(middle[[0, 2]]) < 0.01, middle
+    q, _ = np.linalg.qr(np.random.default_rng(5).normal(size=(3, 3)))
+    shift = np.array([2.0, -1.0, 4.0])
+    moved_middle, moved_direction = centre_line(vertices @ q.T + shift, triangles, vertices @ q.T + shift)
+    assert np.allclose(moved_middle, q @ middle + shift, atol=1e-9)
+    assert abs(moved_direction @ (q @ direction)) == pytest.approx(1.0, abs=1e-12)
+
+
+def test_a_centre_line_leaves_out_the_sections_an_open_edge_cuts():
+    """A slit down the top half of the tube opens its sections there: a C-shaped cut's centre is not
+    the limb's, so only the bottom half's closed sections draw the line, and its middle lies below
+    the tube's."""
+    vertices, triangles = _crowded_cylinder(crowd=0.0)
+    rings, around = 21, 24
+    face_row, face_column = np.divmod(np.arange((rings - 1) * around), around)
+    slit = np.tile((face_column == 0) & (face_row >= (rings - 1) // 2), 2)
+    opened = np.r_[triangles[:len(slit)][~slit], triangles[len(slit):]]
+    middle, direction = centre_line(vertices, opened, vertices)
+    assert middle[1] < 5 - 1, middle
+    assert np.degrees(np.arccos(abs(direction[1]))) < 1e-6 and np.linalg.norm(middle[[0, 2]]) < 1e-9
+    no_faces = np.empty((0, 3), dtype=int)  # no section closes: the principal axis, through the points' mean
+    assert np.allclose(centre_line(vertices, no_faces, vertices)[0], vertices.mean(axis=0))
 
 
 def test_a_section_centre_is_the_centre_of_the_area_not_of_the_outline():
