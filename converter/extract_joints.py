@@ -74,6 +74,8 @@ CENTRE_LINE_SECTIONS = 29
 # sections shrink to the tip (bench/accuracy.py: pooled means of 0.712-0.714 % at 0.5-1.5)
 CAP_DEPTH = 0.5
 
+Line = tuple[np.ndarray, np.ndarray]  # a point on a line, and its unit direction
+
 
 @dataclass
 class _PartCloud:
@@ -161,7 +163,7 @@ class _Clouds(dict):
         return [self.figure.mesh.vertices[loop] for loop in rim_loops(self.figure, self.figure.parts[name])]
 
     @functools.lru_cache(maxsize=None)
-    def line(self, name: str) -> tuple[np.ndarray, np.ndarray]:
+    def line(self, name: str) -> Line:
         """The part's centre line, as a point on it and its direction."""
         mesh = self.figure.mesh
         return centre_line(mesh.vertices, mesh.triangles(self.figure.parts[name].faces), self[name].points)
@@ -406,11 +408,11 @@ def _plane_cut(vertices: np.ndarray, triangles: np.ndarray, origin: np.ndarray,
     return points[crossing[cut]].reshape(-1, 2, 3), edges.reshape(-1, 2, 2)
 
 
-def centre_line(vertices: np.ndarray, triangles: np.ndarray, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """A limb's centre line, as its middle and its unit direction: the line through the centres
-    of the limb's cross-sections square to its principal axis, between its rounded ends
-    (CAP_DEPTH), of those its own surface (the triangles, on the vertices, whose corners are the
-    limb's points) closes.
+def centre_line(vertices: np.ndarray, triangles: np.ndarray, points: np.ndarray) -> Line:
+    """A limb's centre line, as its middle and its unit direction, from its surface (triangles
+    into vertices) and its points: the line through the area centres of the limb's cross-sections
+    square to its principal axis, between its rounded ends (CAP_DEPTH), of those that its own
+    surface closes.
 
     A bone runs through the middle of its limb's sections.  The principal axis of the points leans
     toward where they crowd (a knee's folds, a buttock's curve) and is turned by how they are
@@ -444,7 +446,7 @@ def centre_line(vertices: np.ndarray, triangles: np.ndarray, points: np.ndarray)
 
 
 def dorsal_centre(seam: np.ndarray, points: np.ndarray, above: np.ndarray,
-                  line: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray | None:
+                  line: Line | None = None) -> np.ndarray | None:
     """The middle of the seam's dorsal band: its points within DORSAL_BAND of its depth from its
     top, the side toward the parent's joint (above: the ankle, where the toe hangs from the foot)
     square to the part's axis (the toe's length).
@@ -477,7 +479,7 @@ def _near_end(clouds: _Clouds, child: str, seam: np.ndarray) -> np.ndarray:
 
 
 def limb_end_centre(points: np.ndarray, near: np.ndarray, how: str,
-                    line: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray | None:
+                    line: Line | None = None) -> np.ndarray | None:
     """The centre of a limb's end nearer ``near``, from the limb alone: 'sphere', the centre of
     the sphere that best fits the points within END_DEPTH of the limb's radii from that end; 'axis',
     the point on the limb's axis AXIS_DEPTH radii in from the end.  The axis is ``line`` (the
@@ -499,8 +501,7 @@ def limb_end_centre(points: np.ndarray, near: np.ndarray, how: str,
     return centre
 
 
-def off_axis(points: np.ndarray, near: np.ndarray, point: np.ndarray,
-             line: tuple[np.ndarray, np.ndarray] | None = None) -> float:
+def off_axis(points: np.ndarray, near: np.ndarray, point: np.ndarray, line: Line | None = None) -> float:
     """How far point lies from the limb's axis (``line``, else its principal axis), in the limb's radii."""
     middle, axis, _, radius = _limb_axis(points, near, line)
     offset = point - middle
@@ -508,14 +509,14 @@ def off_axis(points: np.ndarray, near: np.ndarray, point: np.ndarray,
 
 
 def _limb_axis(points: np.ndarray, near: np.ndarray,
-               line: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+               line: Line | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
     """_principal_axis, and the limb's radius: the median distance of its points from the axis."""
     middle, axis, along = _principal_axis(points, near, line)
     return middle, axis, along, float(np.median(np.linalg.norm(points - middle - np.outer(along, axis), axis=1)))
 
 
 def hinge_centre(parent: np.ndarray, child: np.ndarray, child_near: np.ndarray,
-                 lines: tuple[tuple[np.ndarray, np.ndarray] | None, ...] = (None, None)) -> np.ndarray:
+                 lines: tuple[Line | None, Line | None] = (None, None)) -> np.ndarray:
     """The hinge between two long bones (thigh and shin, upper arm and forearm), from the tips of
     their principal axes where they meet.
 
@@ -532,8 +533,7 @@ def hinge_centre(parent: np.ndarray, child: np.ndarray, child_near: np.ndarray,
     return np.linalg.lstsq(np.eye(3) + turn, b + turn @ a, rcond=None)[0]
 
 
-def _axis_tip(points: np.ndarray, toward: np.ndarray,
-              line: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray]:
+def _axis_tip(points: np.ndarray, toward: np.ndarray, line: Line | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Where the part's axis leaves it at the end nearer ``toward`` (as far along the axis as the
     part's farthest point goes), and the axis's unit direction toward that end."""
     middle, axis, along = _principal_axis(points, toward, line)
@@ -541,7 +541,7 @@ def _axis_tip(points: np.ndarray, toward: np.ndarray,
 
 
 def _principal_axis(points: np.ndarray, toward: np.ndarray,
-                    line: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                    line: Line | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The points' middle, their principal axis (unit, turned toward ``toward``) and how far
     along it each point lies from the middle; or the same for ``line``, a middle and a direction
     given instead."""

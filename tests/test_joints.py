@@ -240,14 +240,15 @@ def test_a_section_centre_is_the_middle_of_the_cut_not_of_its_vertices():
 def _crowded_cylinder(crowd: float, rings: int = 21, around: int = 24, length: float = 10.0):
     """A closed cylinder of radius 1 along Y, 0 to ``length``, whose ring vertices bunch up on one
     side the more the higher the ring: their angles are warped by crowd * (y / length) * sin."""
-    heights = np.linspace(0.0, length, rings)
-    angles = np.linspace(0, 2 * np.pi, around, endpoint=False)[None, :] + crowd * (heights[:, None] / length) * np.sin(
-        np.linspace(0, 2 * np.pi, around, endpoint=False))[None, :]
-    ring = np.stack([np.cos(angles), np.broadcast_to(heights[:, None], angles.shape), np.sin(angles)], axis=-1)
+    heights = np.linspace(0.0, length, rings)[:, None]
+    even = np.linspace(0, 2 * np.pi, around, endpoint=False)[None, :]
+    angles = even + crowd * (heights / length) * np.sin(even)
+    ring = np.stack([np.cos(angles), np.broadcast_to(heights, angles.shape), np.sin(angles)], axis=-1)
     vertices = np.vstack([ring.reshape(-1, 3), [[0, 0, 0], [0, length, 0]]])
     row, column = np.meshgrid(np.arange(rings - 1) * around, np.arange(around), indexing="ij")
     a, b = row + column, row + (column + 1) % around
-    sides = np.r_[np.stack([a, b, b + around], -1).reshape(-1, 3), np.stack([a, b + around, a + around], -1).reshape(-1, 3)]
+    lower, upper = np.stack([a, b, b + around], -1), np.stack([a, b + around, a + around], -1)
+    sides = np.r_[lower.reshape(-1, 3), upper.reshape(-1, 3)]
     step = np.arange(around)
     top = (rings - 1) * around
     caps = np.r_[np.c_[np.full(around, rings * around), (step + 1) % around, step],
