@@ -144,31 +144,36 @@ def extract_joints(figure: Figure, r0_fraction: float = R0_FRACTION) -> Skeleton
 
 
 class _Clouds(dict):
-    """Each part's vertex positions and KD-tree, built when first asked for."""
+    """Each part's vertex positions and KD-tree, built when first asked for, and its open edges'
+    loops and its centre line, each worked out once."""
 
     def __init__(self, figure: Figure, cell: float):
         super().__init__()
         self.figure = figure
         self.cell = cell
         self.origin = figure.mesh.vertices.min(axis=0) if len(figure.mesh.vertices) else np.zeros(3)
+        # kept here, not in a cache on the class, which would keep every figure's clouds alive
+        self._loops: dict[str, list[np.ndarray]] = {}
+        self._lines: dict[str, Line] = {}
 
     def __missing__(self, name: str) -> _PartCloud:
         cloud = _PartCloud.of(self.figure.mesh.vertices[self.figure.parts[name].vertices], self.cell, self.origin)
         self[name] = cloud
         return cloud
 
-    @functools.lru_cache(maxsize=None)
     def loops(self, name: str) -> list[np.ndarray]:
         """The positions of each loop of the part's open edges."""
-        return [self.figure.mesh.vertices[loop] for loop in rim_loops(self.figure, self.figure.parts[name])]
+        if name not in self._loops:
+            rims = rim_loops(self.figure, self.figure.parts[name])
+            self._loops[name] = [self.figure.mesh.vertices[loop] for loop in rims]
+        return self._loops[name]
 
-    @functools.lru_cache(maxsize=None)
     def line(self, name: str) -> Line:
         """The part's centre line, as a point on it and its direction."""
-        mesh = self.figure.mesh
-        return centre_line(mesh.vertices, mesh.triangles(self.figure.parts[name].faces), self[name].points)
-
-    __hash__ = object.__hash__
+        if name not in self._lines:
+            mesh = self.figure.mesh
+            self._lines[name] = centre_line(mesh.vertices, mesh.triangles(self.figure.parts[name].faces), self[name].points)
+        return self._lines[name]
 
 
 def seam_r0(figure: Figure, part, height: float, r0_fraction: float = R0_FRACTION) -> float:
@@ -404,8 +409,9 @@ def _plane_cut(vertices: np.ndarray, triangles: np.ndarray, origin: np.ndarray,
     ha, hb = corners[cut][:, start], corners[cut][:, end]
     with np.errstate(divide="ignore", invalid="ignore"):  # edges the plane misses may lie in it
         points = vertices[a] + (vertices[b] - vertices[a]) * (ha / (ha - hb))[..., None]
-    edges = np.sort(np.stack([a, b], axis=-1), axis=-1)[crossing[cut]]
-    return points[crossing[cut]].reshape(-1, 2, 3), edges.reshape(-1, 2, 2)
+    crossed = crossing[cut]
+    edges = np.sort(np.stack([a, b], axis=-1), axis=-1)[crossed]
+    return points[crossed].reshape(-1, 2, 3), edges.reshape(-1, 2, 2)
 
 
 def centre_line(vertices: np.ndarray, triangles: np.ndarray, points: np.ndarray) -> Line:
@@ -420,8 +426,8 @@ def centre_line(vertices: np.ndarray, triangles: np.ndarray, points: np.ndarray)
     cut the limb does not close) is partial and is left out.  The principal axis when fewer than
     three sections are closed.
     """
-    middle, axis, along = _principal_axis(points, points.mean(axis=0))
-    cap = CAP_DEPTH * float(np.median(np.linalg.norm(points - middle - np.outer(along, axis), axis=1)))
+    middle, axis, along, radius = _limb_axis(points, points.mean(axis=0))
+    cap = CAP_DEPTH * radius
     if not along.max() - along.min() > 2 * cap:
         return middle, axis
     # each plane need only look at the triangles that reach across its depth (and, lest rounding

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import dataclasses
+import gc
 import re
 import warnings
+import weakref
 
 import numpy as np
 import pytest
@@ -235,6 +237,24 @@ def test_a_section_centre_is_the_middle_of_the_cut_not_of_its_vertices():
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # no numpy warning may reach the user's terminal
         assert section_centre(vertices, triangles, seam.mean(axis=0), np.zeros(3)) is None
+
+
+def test_finding_the_joints_keeps_nothing_of_the_figure_alive(monkeypatch):
+    """A batch worker converts many figures in one process: the parts' clouds, KD-trees, loops and
+    centre lines of one figure must go with its conversion, not pile up in a cache."""
+    made = []
+    start = extract_joints_module._Clouds.__init__
+
+    def recording(self, *args, **kwargs):
+        start(self, *args, **kwargs)
+        made.append(weakref.ref(self))
+
+    monkeypatch.setattr(extract_joints_module._Clouds, "__init__", recording)
+    figure = sample_figure("unwelded")
+    for _ in range(3):
+        extract_joints(map_parts(obj.read(figure.obj)))
+    gc.collect()
+    assert len(made) == 3 and all(ref() is None for ref in made)
 
 
 def _crowded_cylinder(crowd: float, rings: int = 21, around: int = 24, length: float = 10.0):
