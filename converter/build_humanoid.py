@@ -42,7 +42,7 @@ def build_humanoid(figure: Figure, skeleton: Skeleton, name: str | None = None, 
         )
         joints[part.joint] = HumanoidJoint(part.joint, skeleton.joints[part.name].centre.copy(), parent, segment)
         joints[parent].children.append(part.joint)
-    pelvis = next(p.joint for p in figure.parts.values() if p.parent is None)
+    pelvis = figure.root.joint
     _set_initial_rotations(joints, root.name, pelvis, skeleton.posture)
     if skeleton.posture and np.any(skeleton.posture_shift):
         root.translation = skeleton.posture_shift.copy()

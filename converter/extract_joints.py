@@ -35,7 +35,7 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from . import tables
-from .kinematics import least_turn
+from .kinematics import UP, least_turn
 from .model import Figure, Joint, Site, Skeleton
 
 R0_FRACTION = 0.01  # r0 as a fraction of the figure's height (standing_height)
@@ -55,7 +55,12 @@ SECTION_REACH = 2.0  # a cross-section's outline counts this many times S's own 
 # hips come 2.58 % of the height from the authored ones and Ru's median to 0.58; at 0.9 the pooled
 # mean goes from 0.713 to 0.723 %)
 AXIS_DEPTH = 0.8
-BALL_SOURCES = ("sphere", "axis")  # centre_from values of ball joints, whose centres lie on their limb's axis
+BALL_SOURCES = ("sphere", "socket", "axis")  # centre_from values of ball joints, whose centres lie at their limb's axis
+# a shoulder's centre lies this many of the upper arm's radii off the arm's centre line, toward its
+# socket (bench/accuracy.py: the authored ones lie 0.05-1.10 radii toward the body; at 0.2 or 0.3 no
+# joint gets worse by more than 0.1 point of the height, and at 0.4 Ga's shoulders go from 0.58 to
+# 0.80 %)
+SOCKET_SIDE = 0.3
 # a welded seam's middle this many of the limb's radii off its axis (centre_line) was cut beside
 # the ball joint (bench/accuracy.py: MakeHuman's shoulders and hips 0.27-0.87, the generated
 # figures' at most 0.12)
@@ -357,7 +362,11 @@ def _centre_from(clouds: _Clouds, child: str, parent: str, seam: np.ndarray, how
         across = clouds[child].points.mean(axis=0) - clouds[parent].points.mean(axis=0)
         reach = SECTION_REACH * float(np.linalg.norm(seam - middle, axis=1).max())
         return section_centre(mesh.vertices, mesh.triangles(clouds.figure.parts[parent].faces), middle, across, reach)
-    return limb_end_centre(clouds[child].points, _near_end(clouds, child, middle), how, clouds.line(child))
+    near = _near_end(clouds, child, middle)
+    if how == "socket":
+        return socket_centre(clouds[child].points, near, clouds.line(child),
+                             clouds[clouds.figure.root.name].points.mean(axis=0))
+    return limb_end_centre(clouds[child].points, near, how, clouds.line(child))
 
 
 def section_centre(vertices: np.ndarray, triangles: np.ndarray, origin: np.ndarray, normal: np.ndarray,
@@ -507,6 +516,33 @@ def limb_end_centre(points: np.ndarray, near: np.ndarray, how: str,
     return centre
 
 
+def socket_centre(points: np.ndarray, near: np.ndarray, line: Line | None, midline: np.ndarray) -> np.ndarray | None:
+    """A shoulder's centre: as deep in the upper arm as the centre of the sphere fitted to its end
+    (limb_end_centre 'sphere'), on its centre line, and SOCKET_SIDE of its radii off that line
+    toward the socket; None when the end fixes no sphere.
+
+    The humerus's head sits on the body's side of its shaft, facing the glenoid, and authors put
+    the shoulder's centre on that side too.  Which side that is turns with the arm.  Held out level,
+    away from the body's ``midline``, the socket lies below the arm; the least turn from there to
+    the arm's direction carries it along, so that the socket lies toward the body with the arm
+    hanging and away from it with the arm overhead.  The least turn from level is defined for
+    every direction but straight into the chest, which the arm cannot take; from hanging it would
+    fail with the arm overhead.  The sphere's own offset from the line is left out: it follows the
+    shape of the end's cap, not the bone.
+    """
+    ball = limb_end_centre(points, near, "sphere", line)
+    if ball is None:
+        return None
+    middle, axis, _, radius = _limb_axis(points, near, line)
+    outward = ball - midline
+    outward -= (outward @ UP) * UP
+    if not np.linalg.norm(outward) > 0:  # above the midline: no side to go by
+        return ball
+    # the turn keeps the socket's side square to the arm, as -UP is square to level
+    socket_side = least_turn(outward / np.linalg.norm(outward), -axis) @ -UP
+    return middle + ((ball - middle) @ axis) * axis + SOCKET_SIDE * radius * socket_side
+
+
 def off_axis(points: np.ndarray, near: np.ndarray, point: np.ndarray, line: Line | None = None) -> float:
     """How far point lies from the limb's axis (``line``, else its principal axis), in the limb's radii."""
     middle, axis, _, radius = _limb_axis(points, near, line)
@@ -612,7 +648,7 @@ def judge_boundary(points: np.ndarray, r: float, r0: float) -> tuple[str, float]
 
 def _root_joint(figure: Figure, joints: dict[str, Joint], warnings: list[str]) -> Joint:
     """The sacroiliac: where the root part meets the lowest spine part, or the root part's centre."""
-    root = next(p for p in figure.parts.values() if p.parent is None)
+    root = figure.root
     spine = [p.name for p in figure.parts.values() if p.parent == root.name and p.spine]
     if spine:
         found = joints[spine[0]]

@@ -24,6 +24,8 @@ import numpy as np
 
 from .model import Humanoid
 
+UP = np.array([0.0, 1.0, 0.0])  # the humanoid's up, as in OBJ files and X3D
+
 
 def rot_x(a: np.ndarray) -> np.ndarray:
     c, s = np.cos(a), np.sin(a)

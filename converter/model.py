@@ -99,6 +99,11 @@ class Figure:
         v = self.mesh.vertices
         return float(v[:, 1].max() - v[:, 1].min()) if len(v) else 0.0
 
+    @property
+    def root(self) -> Part:
+        """The part with no parent (the hip, as map_parts guarantees)."""
+        return next(p for p in self.parts.values() if p.parent is None)
+
     def children(self, part: str) -> list[str]:
         return [p.name for p in self.parts.values() if p.parent == part]
 
@@ -130,7 +135,7 @@ class Joint:
         """Whether the centre comes from a seam between parts that are not joined (method
         'boundary', or the root's 'boundary with <spine part>', 'section', whose plane goes
         through the seam, and 'dorsal', the top of the seam), which shifts as the parts turn;
-        'welded', 'sphere', 'axis', 'ends' and 'centroid' centres are the same in any posture."""
+        'welded', 'sphere', 'socket', 'axis', 'ends' and 'centroid' centres are the same in any posture."""
         return self.method.split()[0] in ("boundary", "section", "dorsal")
 
 

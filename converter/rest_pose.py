@@ -24,12 +24,11 @@ import numpy as np
 
 from . import tables
 from .extract_joints import extract_joints, standing_height
-from .kinematics import Body, homogeneous, least_turn
+from .kinematics import UP, Body, homogeneous, least_turn
 from .model import Figure, Skeleton
 from .rigid import move_mesh, part_body
 
 REST_POSES = ("as-is", "hanim", "tpose")
-UP = np.array([0.0, 1.0, 0.0])
 SNAP_DEGREES = 15.0  # a facing this close to a quarter turn is taken to be exactly it
 DISAGREE_DEGREES = 60.0  # cues for the facing further apart than this are worth a warning
 BENT_DEGREES = 15.0  # a child joint bent less than this says nothing about the twist

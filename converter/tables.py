@@ -104,7 +104,7 @@ class PartDef:
     centre_from: str = "seam"
 
 
-CENTRE_SOURCES = ("seam", "sphere", "axis", "ends", "section", "dorsal")  # where a part's joint centre may come from (poser-parts.tsv, centre_from)
+CENTRE_SOURCES = ("seam", "sphere", "socket", "axis", "ends", "section", "dorsal")  # where a part's joint centre may come from (poser-parts.tsv, centre_from)
 
 
 @functools.lru_cache(maxsize=None)

@@ -16,8 +16,10 @@ from conftest import (joint_errors, korean_models, require_shared, sample_figure
 from converter import tables
 from converter.errors import ConversionError
 from converter import extract_joints as extract_joints_module
-from converter.extract_joints import (AXIS_DEPTH, centre_line, dorsal_centre, extract_joints, hinge_centre,
-                                     limb_end_centre, off_axis, section_centre, within_proportions)
+from converter.extract_joints import (AXIS_DEPTH, SOCKET_SIDE, centre_line, dorsal_centre, extract_joints,
+                                     hinge_centre, limb_end_centre, off_axis, section_centre, socket_centre,
+                                     within_proportions)
+from converter.kinematics import rotation_of
 from converter.formats import obj
 from converter.map_parts import map_parts
 from converter.model import Joint
@@ -53,6 +55,20 @@ def test_shared_figures_joint_error(name):
     median = float(np.median(list(errors.values())))
     assert set(errors) <= set(skeleton.joints), "no joint may be missing"
     assert median <= 0.8 * paper_median, f"median {median:.2f} % vs the paper method's {paper_median:.2f} %"
+
+
+@pytest.mark.parametrize("name", [
+    pytest.param(name, marks=pytest.mark.xfail(strict=True, reason=(
+        "MakeHuman's collars (4.50 %): the authored sternoclavicular joints lie 2.3 % of the height "
+        "from the nearest collar vertex and 1.6 % inside the chest")))
+    if name == "makehuman" else name
+    for name in shared_models()])
+def test_shared_figures_worst_joint(name):
+    """The issue's other goal: no joint more than 2.5 % of the height from the authored one."""
+    figure = shared_figure(name)
+    errors = joint_errors(figure, skeleton_of(figure.obj)[1])
+    worst = max(errors, key=errors.get)
+    assert errors[worst] <= 2.5, f"{worst} {errors[worst]:.2f} %"
 
 
 @pytest.mark.parametrize("name", shared_models())
@@ -104,13 +120,13 @@ def test_welded_ball_joints_cut_beside_the_joint_come_from_the_limb(monkeypatch)
     """MakeHuman's shoulder and hip seams, welded, are cut over the deltoid and along the buttock:
     their middles lie 0.27-0.87 of the limb's radius off its centre line, and 2.5-2.7 % of the height from
     the authored joints.  Taken from the limbs' shapes, as on the unwelded figures, the joints come
-    within 2.2 % (the shoulders 1.61, the hips 2.12-2.14)."""
+    within 2.2 % (the shoulders 1.03, the hips 2.12-2.14)."""
     figure = shared_figure("makehuman")
     _, skeleton = skeleton_of(figure.obj)
     errors = joint_errors(figure, skeleton)
     monkeypatch.setattr(extract_joints_module, "OFF_AXIS", np.inf)
     on_seam = joint_errors(figure, skeleton_of(figure.obj)[1])
-    for part, how in (("Shldr", "sphere"), ("Thigh", "axis")):
+    for part, how in (("Shldr", "socket"), ("Thigh", "axis")):
         for side in "lr":
             name = side + part
             assert skeleton.joints[name].method == how and errors[name] < 2.2, (name, errors[name])
@@ -191,6 +207,28 @@ def test_a_limb_end_centre_lies_in_the_near_end_and_moves_with_the_limb(how, exp
     shift = np.array([3.0, -2.0, 5.0])
     moved = limb_end_centre(points @ q.T + shift, q @ top + shift, how)
     assert np.allclose(moved, q @ centre + shift, atol=1e-9), "the centre must move rigidly with the points"
+
+
+@pytest.mark.parametrize("side", [-1.0, 1.0])
+def test_a_shoulder_lies_toward_its_socket_and_turns_with_the_arm(side):
+    """A hanging arm's shoulder lies SOCKET_SIDE radii off its axis, at the depth of its end's
+    sphere, toward the body: -x with the body on the -x side, +x with it on the +x side.  Raised
+    sideways about that centre, level or overhead, the arm keeps it; swung forward it moves by at
+    most 2 sin(10 deg) SOCKET_SIDE radii for 20 degrees, as the turn from level is not the swing."""
+    rng = np.random.default_rng(7)
+    arm = _capsule(rng)  # the dome of radius 1 at the top, centred at y = 6
+    top, midline = np.array([0.0, 9.0, 0.0]), np.array([5.0 * side, 6.0, 0.0])
+    centre = socket_centre(arm, top, None, midline)
+    assert np.allclose(centre, [side * SOCKET_SIDE, limb_end_centre(arm, top, "sphere")[1], 0], atol=0.02), centre
+
+    def turned(axis, degrees):
+        turn = rotation_of(np.r_[axis, np.radians(degrees)])
+        return socket_centre((arm - centre) @ turn.T + centre, turn @ (top - centre) + centre, None, midline)
+
+    # within a hundredth of the radius: the sampled capsule's axis, and so its plane of raising, tilts a little
+    for degrees in (90, 140, 180):  # raised sideways, away from the body
+        assert np.linalg.norm(turned([0, 0, -side], degrees) - centre) < 0.01, degrees
+    assert np.linalg.norm(turned([1, 0, 0], 20) - centre) < 2 * np.sin(np.radians(10)) * SOCKET_SIDE + 0.01
 
 
 def _tube(bottom: float, top: float, radius: float = 1.0, rings: int = 12, around: int = 16) -> np.ndarray:

@@ -117,7 +117,7 @@ def test_map_file_adds_aliases_and_overrides_joints(makehuman, tmp_path):
     toml.write_text('[aliases]\n"Torso_Upper" = "chest"\n\n[parts.chest]\njoint = "vt6"\n')
     figure = map_parts(renamed, mapping=part_map("1.0", toml))
     assert figure.parts["chest"].joint == "vt6" and not figure.warnings
-    assert figure.parts["lThigh"].centre_from == "axis" and figure.parts["lShldr"].centre_from == "sphere"
+    assert figure.parts["lThigh"].centre_from == "axis" and figure.parts["lShldr"].centre_from == "socket"
     toml.write_text('[parts.lThigh]\ncentre_from = "seam"\n')
     assert map_parts(makehuman, mapping=part_map("1.0", toml)).parts["lThigh"].centre_from == "seam"
     as_json = tmp_path / "map.json"
@@ -130,7 +130,7 @@ def test_map_file_adds_aliases_and_overrides_joints(makehuman, tmp_path):
     ('[parts.chest]\njoint = "l_tail"\n', "no H-Anim"),
     ('[other]\n', "unknown table"),
     ('[aliases\n', "not a valid part map"),
-    ('[parts.lThigh]\ncentre_from = "cup"\n', "centre_from must be one of seam, sphere, axis, ends, section, dorsal"),
+    ('[parts.lThigh]\ncentre_from = "cup"\n', "centre_from must be one of seam, sphere, socket, axis, ends, section, dorsal"),
 ])
 def test_bad_map_files(tmp_path, text, words):
     path = tmp_path / "bad.toml"

@@ -44,7 +44,7 @@ def test_json_report_is_the_skeleton(tmp_path, young):
     # into the buttock, cut back to a human's length), elbows between the bones' tips, wrists in the
     # forearms' cross-sections, the toes at the tops of their seams
     methods = {row["part"]: row["method"] for row in document["joints"]}
-    assert methods["lShldr"] == methods["rShldr"] == "sphere", methods
+    assert methods["lShldr"] == methods["rShldr"] == "socket", methods
     assert methods["lThigh"] == "axis cut to 1.25 x lShin" and methods["rThigh"] == "axis cut to 1.25 x rShin", methods
     assert methods["lForeArm"] == "ends", methods
     assert methods["lHand"] == "section" and methods["lToe"] == "dorsal", methods

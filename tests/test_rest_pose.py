@@ -77,7 +77,7 @@ def test_joints_on_welded_seams_are_not_found_again():
     figure = figure_of(require_shared("models", "makehuman", "makehuman.obj"))
     posed, _ = posed_figure(figure, extract_joints(figure), POSTURES["seated"])
     skeleton = extract_joints(posed)
-    assert {joint.method for joint in skeleton.joints.values()} == {"welded", "welded with waist", "sphere", "axis"}
+    assert {joint.method for joint in skeleton.joints.values()} == {"welded", "welded with waist", "socket", "axis"}
     assert not any(joint.on_loose_seam for joint in skeleton.joints.values())
     assert settled(posed, skeleton, "hanim") is skeleton
 
