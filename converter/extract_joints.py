@@ -508,6 +508,12 @@ def limb_end_centre(points: np.ndarray, near: np.ndarray, how: str,
     middle, axis, along, radius = _limb_axis(points, near, line)
     if how == "axis":
         return middle + (along.max() - AXIS_DEPTH * radius) * axis
+    return _end_ball(points, along, radius)
+
+
+def _end_ball(points: np.ndarray, along: np.ndarray, radius: float) -> np.ndarray | None:
+    """The centre of the sphere that best fits the points within END_DEPTH radii of the far end of
+    ``along`` (how far along the limb's axis each point lies), or None."""
     end = points[along > along.max() - END_DEPTH * radius]
     centre = fitted_sphere(end)
     # a flat end fits a sphere far beyond the limb: no ball to go by
@@ -530,16 +536,17 @@ def socket_centre(points: np.ndarray, near: np.ndarray, line: Line | None, midli
     fail with the arm overhead.  The sphere's own offset from the line is left out: it follows the
     shape of the end's cap, not the bone.
     """
-    ball = limb_end_centre(points, near, "sphere", line)
+    middle, axis, along, radius = _limb_axis(points, near, line)
+    ball = _end_ball(points, along, radius)
     if ball is None:
         return None
-    middle, axis, _, radius = _limb_axis(points, near, line)
     outward = ball - midline
     outward -= (outward @ UP) * UP
-    if not np.linalg.norm(outward) > 0:  # above the midline: no side to go by
+    level = float(np.linalg.norm(outward))
+    if not level > 0:  # above the midline: no side to go by
         return ball
     # the turn keeps the socket's side square to the arm, as -UP is square to level
-    socket_side = least_turn(outward / np.linalg.norm(outward), -axis) @ -UP
+    socket_side = least_turn(outward / level, -axis) @ -UP
     return middle + ((ball - middle) @ axis) * axis + SOCKET_SIDE * radius * socket_side
 
 

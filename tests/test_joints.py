@@ -19,8 +19,8 @@ from converter import extract_joints as extract_joints_module
 from converter.extract_joints import (AXIS_DEPTH, SOCKET_SIDE, centre_line, dorsal_centre, extract_joints,
                                      hinge_centre, limb_end_centre, off_axis, section_centre, socket_centre,
                                      within_proportions)
-from converter.kinematics import rotation_of
 from converter.formats import obj
+from converter.kinematics import rotation_of
 from converter.map_parts import map_parts
 from converter.model import Joint
 from converter.units import METRES_PER_UNIT, detect_unit, to_metres
