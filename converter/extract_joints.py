@@ -540,14 +540,14 @@ def socket_centre(points: np.ndarray, near: np.ndarray, line: Line | None, midli
     ball = _end_ball(points, along, radius)
     if ball is None:
         return None
+    on_line = middle + ((ball - middle) @ axis) * axis
     outward = ball - midline
     outward -= (outward @ UP) * UP
     level = float(np.linalg.norm(outward))
     if not level > 0:  # above the midline: no side to go by
-        return ball
+        return on_line
     # the turn keeps the socket's side square to the arm, as -UP is square to level
-    socket_side = least_turn(outward / level, -axis) @ -UP
-    return middle + ((ball - middle) @ axis) * axis + SOCKET_SIDE * radius * socket_side
+    return on_line + SOCKET_SIDE * radius * (least_turn(outward / level, -axis) @ -UP)
 
 
 def off_axis(points: np.ndarray, near: np.ndarray, point: np.ndarray, line: Line | None = None) -> float:

@@ -60,7 +60,8 @@ def test_shared_figures_joint_error(name):
 @pytest.mark.parametrize("name", [
     pytest.param(name, marks=pytest.mark.xfail(strict=True, reason=(
         "MakeHuman's collars (4.50 %): the authored sternoclavicular joints lie 2.3 % of the height "
-        "from the nearest collar vertex and 1.6 % inside the chest")))
+        "from the nearest collar vertex and 1.6 % inside the chest; its head (3.42) and abdomen "
+        "(2.75) follow conventions the Korean figures do not (README)")))
     if name == "makehuman" else name
     for name in shared_models()])
 def test_shared_figures_worst_joint(name):
@@ -229,6 +230,11 @@ def test_a_shoulder_lies_toward_its_socket_and_turns_with_the_arm(side):
     for degrees in (90, 140, 180):  # raised sideways, away from the body
         assert np.linalg.norm(turned([0, 0, -side], degrees) - centre) < 0.01, degrees
     assert np.linalg.norm(turned([1, 0, 0], 20) - centre) < 2 * np.sin(np.radians(10)) * SOCKET_SIDE + 0.01
+    # straight above the midline there is no side to go by: the centre stays on the given line,
+    # not at the sphere's centre half a radius off it
+    line = (np.array([0.5, 0.0, 0.0]), np.array([0.0, 1.0, 0.0]))
+    ball = limb_end_centre(arm, top, "sphere", line)
+    assert np.allclose(socket_centre(arm, top, line, ball), [0.5, ball[1], 0.0], atol=1e-9)
 
 
 def _tube(bottom: float, top: float, radius: float = 1.0, rings: int = 12, around: int = 16) -> np.ndarray:
