@@ -11,6 +11,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .geometry import fan_corners
+
 
 @dataclass
 class Mesh:
@@ -51,11 +53,7 @@ class Mesh:
     def triangles(self, faces: np.ndarray) -> np.ndarray:
         """The vertex indices (T x 3) of the given faces, each polygon split into a fan."""
         starts = self.face_start[faces]
-        fans = np.maximum(self.face_start[faces + 1] - starts - 2, 0)
-        first = np.repeat(starts, fans)
-        # the k-th triangle of a fan takes the corners 0, k + 1 and k + 2 of its face
-        k = np.arange(int(fans.sum())) - np.repeat(np.cumsum(fans) - fans, fans)
-        return self.corner_vertex[np.stack([first, first + k + 1, first + k + 2], axis=1)]
+        return self.corner_vertex[fan_corners(starts, self.face_start[faces + 1] - starts)]
 
 
 @dataclass
