@@ -29,12 +29,13 @@ from scipy.spatial import cKDTree
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
+sys.path.insert(0, str(REPO / "tests"))  # the test-support package: figure generators
 
-from converter import synthetic  # noqa: E402
 from converter.extract_joints import extract_joints  # noqa: E402
 from converter.formats import obj  # noqa: E402
+from converter import synthetic  # noqa: E402
 from converter.map_parts import map_parts  # noqa: E402
-from converter.variants import POSTURES, posed_figure, skeleton_from, unwelded  # noqa: E402
+from support.variants import POSTURES, posed_figure, skeleton_from, unwelded  # noqa: E402
 
 SHARED = REPO.parent / "shared"
 

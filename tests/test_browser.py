@@ -26,7 +26,7 @@ from lxml import etree
 
 from conftest import REPO, SAMPLES, SHARED, require_shared, sample_names, shared_models
 from converter.pipeline import Options, convert
-from converter.variants import POSTURES
+from support.variants import POSTURES
 
 HERE = Path(__file__).parent / "browser"
 BUILD = REPO / "build"

@@ -24,7 +24,7 @@ from converter.kinematics import rotation_of
 from converter.map_parts import map_parts
 from converter.model import Joint
 from converter.units import METRES_PER_UNIT, detect_unit, to_metres
-from converter.variants import POSTURES, posed_figure, skeleton_from
+from support.variants import POSTURES, posed_figure, skeleton_from
 
 
 def paper_method_table() -> dict[str, tuple[float, float]]:

@@ -16,7 +16,7 @@ from converter.pipeline import Options, build, convert
 from converter.rest_pose import facing_cues, place, settled
 from converter.units import to_metres
 from converter.validate import parse_document
-from converter.variants import POSTURES, posed_figure
+from support.variants import POSTURES, posed_figure
 
 
 def figure_of(path):

@@ -10,10 +10,10 @@ import dataclasses
 
 import numpy as np
 
-from .build_humanoid import build_humanoid
-from .kinematics import Body, rotation_of
-from .model import Figure, Joint, Mesh, Skeleton
-from .pose import pose_mesh
+from converter.build_humanoid import build_humanoid
+from converter.kinematics import Body, rotation_of
+from converter.model import Figure, Joint, Mesh, Skeleton
+from converter.pose import pose_mesh
 
 # Postures as X3D rotations (axis x, y, z, degrees) in the humanoid's frame: +Y up, +Z forward,
 # +X to the figure's left.
