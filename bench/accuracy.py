@@ -33,8 +33,8 @@ sys.path.insert(0, str(REPO / "tests"))  # the test-support package: figure gene
 
 from converter.extract_joints import extract_joints  # noqa: E402
 from converter.formats import obj  # noqa: E402
-from converter import synthetic  # noqa: E402
 from converter.map_parts import map_parts  # noqa: E402
+from support import synthetic  # noqa: E402
 from support.variants import POSTURES, posed_figure, skeleton_from, unwelded  # noqa: E402
 
 SHARED = REPO.parent / "shared"

@@ -1,8 +1,8 @@
-"""Tests of the synthetic figure generator (converter/synthetic.py)."""
+"""Tests of the synthetic figure generator (tests/support/synthetic/)."""
 import json
 import os
+import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -11,11 +11,8 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 
-try:
-    from converter import synthetic as syn
-except ImportError:  # running pytest without the project root on sys.path
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-    from converter import synthetic as syn
+from conftest import REPO, SAMPLES
+from support import synthetic as syn
 
 trimesh = pytest.importorskip("trimesh")
 
@@ -524,3 +521,15 @@ def test_main_writes_samples(tmp_path):
     assert json.loads((out / "posed.truth.json").read_text())["units"] == "cm"
     s = json.loads((out / "simple.truth.json").read_text())
     assert "lCollar" not in s["joints"] and "lIndex1" not in s["joints"] and "lEye" not in s["joints"]
+
+
+def test_the_documented_command_reproduces_the_samples(tmp_path):
+    """``python -m tests.support.synthetic OUTDIR`` from the repository's root writes the
+    bundled samples byte for byte."""
+    out = tmp_path / "samples"
+    subprocess.run([sys.executable, "-m", "tests.support.synthetic", str(out)], cwd=REPO, check=True,
+                   capture_output=True)
+    names = [f"{name}{ext}" for name in syn.SAMPLES for ext in (".obj", ".truth.json")]
+    assert sorted(p.name for p in out.iterdir()) == sorted(names)
+    for name in names:
+        assert (out / name).read_bytes() == (SAMPLES / name).read_bytes(), name
