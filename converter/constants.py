@@ -15,6 +15,7 @@ class Tolerances:
     parallel: float = 1e-9  # unit directions whose cross product is shorter than this are parallel
     direction: float = 1e-6  # an axis shorter than this (or a sine, near a half turn) gives no direction
     identity: float = 1e-7  # a rotation this close to the identity is no rotation
+    rounding: float = 1e-9  # a length's share that rounding may add or take away
     weld: float = 1e-6  # vertices of two parts this fraction of r0 apart are one welded vertex
 
 

@@ -1,12 +1,24 @@
-"""Mesh geometry that several stages share: fans of polygons, unit vectors.
-
-Plain functions on numpy arrays (points N x 3, triangles T x 3 vertex indices); no stage's
-data model.
+"""Mesh geometry that several stages share: polygons' edges, plane sections, axes, spheres and
+points near a cloud, on numpy arrays (points N x 3, triangles T x 3 vertex indices, polygons as
+each corner's vertex and each polygon's size), not on any stage's data model.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
+
 import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
+
+from .constants import tol
+
+Line = tuple[np.ndarray, np.ndarray]  # a point on a line, and its unit direction
+
+MEDIAN_EDGE_POLYGONS = 4096  # median_edge measures up to this many polygons, evenly spread
+SPHERE_UNKNOWNS = 4  # a sphere's centre and radius: the fewest points that fix one, and their rank
+_KEY_SPAN = 1 << 20  # grid cells per axis that a cell's key can tell apart
 
 
 def fan_corners(starts: np.ndarray, sizes: np.ndarray) -> np.ndarray:
@@ -29,3 +41,248 @@ def unit(v: np.ndarray) -> np.ndarray:
 def units(rows: np.ndarray) -> np.ndarray:
     """Each row scaled to length 1."""
     return rows / np.linalg.norm(rows, axis=1, keepdims=True)
+
+
+# Polygons and their edges
+
+def polygon_edges(corner_vertices: np.ndarray, sizes: np.ndarray) -> np.ndarray:
+    """Each polygon's edges (E x 2 vertex indices, int64), in corner order, its last corner
+    joined to its first."""
+    here = corner_vertices.astype(np.int64)
+    after = np.roll(here, -1)
+    ends = np.cumsum(sizes)
+    after[ends - 1] = here[ends - sizes]
+    return np.c_[here, after]
+
+
+def open_edges(corner_vertices: np.ndarray, sizes: np.ndarray, vertex_count: int) -> np.ndarray:
+    """The polygons' open edges (E x 2 vertex indices, sorted): those exactly one polygon uses."""
+    edges = np.sort(polygon_edges(corner_vertices, sizes), axis=1)
+    keys, counts = np.unique(edges[:, 0] * vertex_count + edges[:, 1], return_counts=True)
+    single = keys[counts == 1]
+    return np.c_[single // vertex_count, single % vertex_count]
+
+
+def edge_loops(edges: np.ndarray) -> list[np.ndarray]:
+    """The edges (E x 2 vertex indices) joined into connected runs, each as its vertex indices."""
+    if not len(edges):
+        return []
+    vertices, ends = np.unique(edges, return_inverse=True)
+    ends = ends.reshape(-1, 2)
+    graph = coo_matrix((np.ones(len(ends)), (ends[:, 0], ends[:, 1])), shape=(len(vertices),) * 2)
+    count, labels = connected_components(graph, directed=False)
+    order = np.argsort(labels, kind="stable")
+    return np.split(vertices[order], np.cumsum(np.bincount(labels, minlength=count))[:-1])
+
+
+def median_edge(vertices: np.ndarray, corner_vertices: np.ndarray, sizes: np.ndarray,
+                most: int = MEDIAN_EDGE_POLYGONS) -> float:
+    """The median edge length of the polygons (of up to ``most`` of them, evenly spread); inf
+    when there are none."""
+    step = max(1, len(sizes) // most)
+    if step > 1:
+        starts = np.cumsum(sizes) - sizes
+        sizes = sizes[::step]
+        offsets = np.cumsum(sizes) - sizes
+        corner_vertices = corner_vertices[np.repeat(starts[::step] - offsets, sizes) + np.arange(int(sizes.sum()))]
+    edges = polygon_edges(corner_vertices, sizes)
+    lengths = np.linalg.norm(vertices[edges[:, 0]] - vertices[edges[:, 1]], axis=1)
+    return float(np.median(lengths)) if len(lengths) else np.inf
+
+
+def surface_area(vertices: np.ndarray, triangles: np.ndarray) -> float:
+    """The total area of the triangles."""
+    a, b, c = vertices[triangles].transpose(1, 0, 2)
+    return 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1).sum()
+
+
+# Plane sections
+
+def plane_cut(vertices: np.ndarray, triangles: np.ndarray, origin: np.ndarray,
+              normal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The segments (k x 2 x 3) where the plane through origin square to the unit normal cuts
+    the triangles, and the mesh edge each segment's end lies on (k x 2 x 2 vertex indices, sorted)."""
+    corners = (vertices[triangles] - origin) @ normal
+    above = corners > 0
+    start, end = np.array([0, 1, 2]), np.array([1, 2, 0])  # a triangle's three edges
+    crossing = above[:, start] != above[:, end]
+    cut = crossing.sum(axis=1) == 2
+    a, b = triangles[cut][:, start], triangles[cut][:, end]
+    ha, hb = corners[cut][:, start], corners[cut][:, end]
+    with np.errstate(divide="ignore", invalid="ignore"):  # edges the plane misses may lie in it
+        points = vertices[a] + (vertices[b] - vertices[a]) * (ha / (ha - hb))[..., None]
+    crossed = crossing[cut]
+    edges = np.sort(np.stack([a, b], axis=-1), axis=-1)[crossed]
+    return points[crossed].reshape(-1, 2, 3), edges.reshape(-1, 2, 2)
+
+
+def section_outline(vertices: np.ndarray, triangles: np.ndarray, origin: np.ndarray, normal: np.ndarray,
+                    reach: float = np.inf) -> np.ndarray:
+    """The segments (k x 2 x 3) where the plane through origin square to normal cuts the
+    triangles, those whose middles lie within reach of origin; none when normal has no length."""
+    length = float(np.linalg.norm(normal))
+    if not length > 0:
+        return np.empty((0, 2, 3))
+    segments, _ = plane_cut(vertices, triangles, origin, normal / length)
+    return segments[np.linalg.norm(segments.mean(axis=1) - origin, axis=1) <= reach]
+
+
+def outline_centre(segments: np.ndarray) -> np.ndarray | None:
+    """The centre of the area a star-shaped section's outline (k x 2 x 3 segments) bounds,
+    fanned from the outline's middle; None when the outline has no length."""
+    lengths = np.linalg.norm(segments[:, 1] - segments[:, 0], axis=1)
+    if not lengths.sum() > 0:
+        return None
+    middle = lengths @ segments.mean(axis=1) / lengths.sum()
+    areas = np.linalg.norm(np.cross(segments[:, 0] - middle, segments[:, 1] - middle), axis=1)
+    if not areas.sum() > 0:
+        return middle
+    return areas @ ((middle + segments[:, 0] + segments[:, 1]) / 3) / areas.sum()
+
+
+def section_centre(vertices: np.ndarray, triangles: np.ndarray, origin: np.ndarray, normal: np.ndarray,
+                   reach: float = np.inf) -> np.ndarray | None:
+    """The area centre of the triangles' section by the plane through origin square to normal,
+    from its outline within reach of origin; None when the plane misses them or normal has no length."""
+    return outline_centre(section_outline(vertices, triangles, origin, normal, reach))
+
+
+def centre_line(vertices: np.ndarray, triangles: np.ndarray, points: np.ndarray, cap_depth: float,
+                sections: int) -> Line:
+    """The line (middle, unit direction) through the area centres of ``sections`` closed sections
+    of the surface square to the points' principal axis, ``cap_depth`` radii in from either end;
+    the principal axis when fewer than three sections close."""
+    middle, axis, along, radius = limb_axis(points, points.mean(axis=0))
+    cap = cap_depth * radius
+    if not along.max() - along.min() > 2 * cap:
+        return middle, axis
+    # each plane looks only at the triangles that reach across its depth, or all but reach it
+    depths = (vertices[triangles] - middle) @ axis
+    nearest, farthest = depths.min(axis=1), depths.max(axis=1)
+    slack = tol.rounding * float(along.max() - along.min())
+    centres = []
+    for depth in np.linspace(along.min() + cap, along.max() - cap, sections):
+        across = triangles[(nearest <= depth + slack) & (farthest >= depth - slack)]
+        segments, edges = plane_cut(vertices, across, middle + depth * axis, axis)
+        # on a closed section every edge the plane crosses is crossed by both faces that share it
+        _, faces_crossing = np.unique(edges.reshape(-1, 2), axis=0, return_counts=True)
+        centre = outline_centre(segments) if len(segments) and np.all(faces_crossing == 2) else None
+        if centre is not None:
+            centres.append(centre)
+    if len(centres) < 3:
+        return middle, axis
+    centres = np.array(centres)
+    middle = centres.mean(axis=0)
+    return middle, np.linalg.svd(centres - middle, full_matrices=False)[2][0]
+
+
+# Axes and spheres
+
+def principal_axis(points: np.ndarray, toward: np.ndarray,
+                   line: Line | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The points' middle, their principal axis (unit, turned toward ``toward``) and how far
+    along it each point lies from the middle; or the same for ``line`` where it is given."""
+    if line is not None:
+        middle, axis = line
+    else:
+        middle = points.mean(axis=0)
+        axis = np.linalg.svd(points - middle, full_matrices=False)[2][0]
+    if np.dot(toward - middle, axis) < 0:
+        axis = -axis
+    return middle, axis, (points - middle) @ axis
+
+
+def limb_axis(points: np.ndarray, near: np.ndarray,
+              line: Line | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """principal_axis, and the limb's radius: the median distance of its points from the axis."""
+    middle, axis, along = principal_axis(points, near, line)
+    return middle, axis, along, float(np.median(np.linalg.norm(points - middle - np.outer(along, axis), axis=1)))
+
+
+def axis_tip(points: np.ndarray, toward: np.ndarray, line: Line | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Where the points' axis leaves them at the end nearer ``toward``, and the axis's unit
+    direction toward that end."""
+    middle, axis, along = principal_axis(points, toward, line)
+    return middle + along.max() * axis, axis
+
+
+def off_axis(points: np.ndarray, near: np.ndarray, point: np.ndarray, line: Line | None = None) -> float:
+    """How far point lies from the limb's axis (``line``, else its principal axis), in the limb's radii."""
+    middle, axis, _, radius = limb_axis(points, near, line)
+    offset = point - middle
+    return float(np.linalg.norm(offset - (offset @ axis) * axis)) / radius
+
+
+def fitted_sphere(points: np.ndarray) -> np.ndarray | None:
+    """The centre of the least-squares sphere through the points, or None when they fix none."""
+    if len(points) < SPHERE_UNKNOWNS:
+        return None
+    offset = points.mean(axis=0)
+    local = points - offset
+    # |p - c|^2 = R^2 is linear in c and R^2 - |c|^2
+    design = np.c_[2 * local, np.ones(len(local))]
+    solution, _, rank, _ = np.linalg.lstsq(design, np.einsum("ij,ij->i", local, local), rcond=None)
+    return solution[:3] + offset if rank == SPHERE_UNKNOWNS else None
+
+
+# Points
+
+def distinct_rows(points: np.ndarray) -> np.ndarray:
+    """The distinct rows, in the order of their first bytes' sort."""
+    rows = np.ascontiguousarray(points).view(np.dtype((np.void, points.itemsize * points.shape[1]))).ravel()
+    _, first = np.unique(rows, return_index=True)
+    return points[np.sort(first)]
+
+
+def farthest_point(points: np.ndarray, origin: np.ndarray) -> np.ndarray:
+    """A copy of the point farthest from origin."""
+    return points[np.argmax(np.einsum("ij,ij->i", points - origin, points - origin))].copy()
+
+
+@dataclass(eq=False)
+class PointCloud:
+    """Points with their KD-tree, bounds and the grid cells (of side ``cell`` from ``origin``)
+    they fill, to tell quickly which other points lie near them."""
+
+    points: np.ndarray
+    tree: cKDTree
+    low: np.ndarray
+    high: np.ndarray
+    keys: np.ndarray
+    cell: float
+    origin: np.ndarray
+    _grown: dict[int, np.ndarray] = field(default_factory=dict, repr=False)  # reach -> grown(reach)
+
+    @classmethod
+    def of(cls, points: np.ndarray, cell: float, origin: np.ndarray) -> PointCloud:
+        keys = np.unique(cell_keys(points, cell, origin))
+        return cls(points, cKDTree(points), points.min(axis=0), points.max(axis=0), keys, cell, origin)
+
+    def grown(self, reach: int) -> np.ndarray:
+        """The keys of every cell within ``reach`` cells of a filled one, sorted."""
+        if reach not in self._grown:
+            steps = np.arange(-reach, reach + 1)
+            offsets = (steps[:, None, None] * _KEY_SPAN + steps[None, :, None]) * _KEY_SPAN + steps[None, None, :]
+            self._grown[reach] = np.unique((self.keys[:, None] + offsets.ravel()[None, :]).ravel())
+        return self._grown[reach]
+
+    def near(self, points: np.ndarray, r: float, max_reach: int) -> np.ndarray:
+        """The points within r of some point of the cloud; those more than a cell's ``max_reach``
+        (at most) from every filled cell are turned away before the tree is asked."""
+        candidates = points[np.all((points > self.low - r) & (points < self.high + r), axis=1)]
+        reach = int(np.ceil(r / self.cell))
+        if len(candidates) and reach <= max_reach:
+            grown = self.grown(reach)
+            keys = cell_keys(candidates, self.cell, self.origin)
+            at = np.minimum(np.searchsorted(grown, keys), len(grown) - 1)
+            candidates = candidates[grown[at] == keys]
+        if not len(candidates):
+            return candidates
+        distance, _ = self.tree.query(candidates, distance_upper_bound=r, workers=-1)
+        return candidates[distance < r]
+
+
+def cell_keys(points: np.ndarray, cell: float, origin: np.ndarray) -> np.ndarray:
+    """Each point's grid cell (of side ``cell``, from origin), as one int64 key."""
+    cells = np.floor((points - origin) / cell).astype(np.int64) + 1
+    return (cells[:, 0] * _KEY_SPAN + cells[:, 1]) * _KEY_SPAN + cells[:, 2]

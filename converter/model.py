@@ -50,6 +50,11 @@ class Mesh:
         offsets = np.cumsum(sizes) - sizes
         return np.repeat(starts - offsets, sizes) + np.arange(int(sizes.sum())), sizes
 
+    def polygons(self, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The given faces as each corner's vertex index, in order, and each face's size."""
+        corners, sizes = self.corners(faces)
+        return self.corner_vertex[corners], sizes
+
     def triangles(self, faces: np.ndarray) -> np.ndarray:
         """The vertex indices (T x 3) of the given faces, each polygon split into a fan."""
         starts = self.face_start[faces]

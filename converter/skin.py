@@ -1,15 +1,6 @@
 """Skinned humanoids: one mesh over the whole body, and each joint's weights on its vertices
-(the HAnimHumanoid skin and skinCoord fields, HAnimJoint skinCoordIndex and skinCoordWeight,
-ISO/IEC 19774-1 and X3D's HAnim component).
-
-Rigid weights give each vertex wholly to the joint of the part most of its faces belong to, so
-the skin moves as the rigid segments do.  Smooth weights blend each part with its parent across
-their seam: a vertex at the seam goes half to each, and the share of the other side falls off
-linearly to nothing a band's width away from the seam, measured to the nearest point of the
-boundary set S.  The band is a fraction of the child part's reach from its joint, so fingers
-blend over millimetres and thighs over centimetres, and never narrower than a few of the
-child's edges, so that no edge steps from one side to the other.  Where seams crowd (the
-palm between the fingers), the other sides together take no more than a seam's share.
+(HAnimHumanoid skin and skinCoord, HAnimJoint skinCoordIndex and skinCoordWeight), rigid or
+blended across the seams; bench/ACCURACY.md gives the blend's reasons.
 """
 
 from __future__ import annotations
@@ -19,7 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .extract_joints import median_edge
+from .geometry import median_edge
 from .model import MAX_INFLUENCES, Figure, Part, Skeleton
 
 BAND = 0.2  # the blend's reach on either side of a seam, as a fraction of the child part's reach
@@ -143,7 +134,8 @@ def seam_band(figure: Figure, part: Part, other: Part, seam: np.ndarray) -> floa
     """How far from a seam the two parts blend: a share of part's reach from the seam, and a few
     edges of the coarser part at least."""
     reach = float(np.sqrt(np.max(np.sum((figure.mesh.vertices[part.vertices] - seam.mean(axis=0)) ** 2, axis=1))))
-    edge = max(median_edge(figure, part), median_edge(figure, other))
+    mesh = figure.mesh
+    edge = max(median_edge(mesh.vertices, *mesh.polygons(p.faces)) for p in (part, other))
     return max(BAND * reach, EDGES_PER_BAND * edge)
 
 

@@ -1,4 +1,4 @@
-"""Stages 3 and 4: units, up axis, and the joint centres against authored and generated truth."""
+"""Units, up axis, and the joint centres against authored and generated truth."""
 
 from __future__ import annotations
 
@@ -13,13 +13,13 @@ import pytest
 
 from conftest import (joint_errors, korean_models, require_shared, sample_figure, sample_names, shared_figure,
                       shared_models)
-from converter import tables
+from converter import geometry, tables
 from converter.errors import ConversionError
 from converter import extract_joints as extract_joints_module
-from converter.extract_joints import (AXIS_DEPTH, SOCKET_SIDE, centre_line, dorsal_centre, extract_joints,
-                                     hinge_centre, limb_end_centre, off_axis, section_centre, socket_centre,
-                                     within_proportions)
+from converter.extract_joints import (DEFAULT_RULES, dorsal_centre, extract_joints, hinge_centre, limb_end_centre,
+                                     socket_centre, within_proportions)
 from converter.formats import obj
+from converter.geometry import off_axis, section_centre
 from converter.kinematics import rotation_of
 from converter.map_parts import map_parts
 from converter.model import Joint
@@ -39,9 +39,18 @@ def paper_method_table() -> dict[str, tuple[float, float]]:
     return table
 
 
-def skeleton_of(path):
+AXIS_DEPTH, SOCKET_SIDE = DEFAULT_RULES.axis_depth, DEFAULT_RULES.socket_side
+
+
+def skeleton_of(path, rules=DEFAULT_RULES):
     figure = map_parts(obj.read(path))
-    return figure, extract_joints(figure)
+    return figure, extract_joints(figure, rules=rules)
+
+
+def centre_line(vertices, triangles, points):
+    """geometry.centre_line with the joints' rules."""
+    rules = DEFAULT_RULES
+    return geometry.centre_line(vertices, triangles, points, rules.cap_depth, rules.centre_line_sections)
 
 
 @pytest.mark.parametrize("name", shared_models())
@@ -117,7 +126,7 @@ def test_a_far_loop_of_open_edges_is_no_seam():
     assert errors["lForeArm"] < 0.5 and errors["rForeArm"] < 0.5, (errors["lForeArm"], errors["rForeArm"])
 
 
-def test_welded_ball_joints_cut_beside_the_joint_come_from_the_limb(monkeypatch):
+def test_welded_ball_joints_cut_beside_the_joint_come_from_the_limb():
     """MakeHuman's shoulder and hip seams, welded, are cut over the deltoid and along the buttock:
     their middles lie 0.27-0.87 of the limb's radius off its centre line, and 2.5-2.7 % of the height from
     the authored joints.  Taken from the limbs' shapes, as on the unwelded figures, the joints come
@@ -125,8 +134,7 @@ def test_welded_ball_joints_cut_beside_the_joint_come_from_the_limb(monkeypatch)
     figure = shared_figure("makehuman")
     _, skeleton = skeleton_of(figure.obj)
     errors = joint_errors(figure, skeleton)
-    monkeypatch.setattr(extract_joints_module, "OFF_AXIS", np.inf)
-    on_seam = joint_errors(figure, skeleton_of(figure.obj)[1])
+    on_seam = joint_errors(figure, skeleton_of(figure.obj, dataclasses.replace(DEFAULT_RULES, off_axis=np.inf))[1])
     for part, how in (("Shldr", "socket"), ("Thigh", "axis")):
         for side in "lr":
             name = side + part
@@ -168,7 +176,7 @@ def test_a_dorsal_centre_is_the_top_of_the_seam_toward_the_ankle():
     toe = np.r_[seam, seam + [0, 0, 4]]
     ankle = np.array([0.0, 5.0, -6.0])
     centre = dorsal_centre(seam, toe, ankle)
-    band = angles[np.cos(angles) >= 1 - 2 * extract_joints_module.DORSAL_BAND]
+    band = angles[np.cos(angles) >= 1 - 2 * DEFAULT_RULES.dorsal_band]
     assert np.allclose(centre, [0, np.cos(band).mean(), 0], atol=1e-9) and centre[1] == pytest.approx(0.79, abs=0.01)
     q, _ = np.linalg.qr(np.random.default_rng(3).normal(size=(3, 3)))
     shift = np.array([1.0, 2.0, 3.0])
@@ -284,21 +292,51 @@ def test_a_section_centre_is_the_middle_of_the_cut_not_of_its_vertices():
 
 
 def test_finding_the_joints_keeps_nothing_of_the_figure_alive(monkeypatch):
-    """A batch worker converts many figures in one process: the parts' clouds, KD-trees, loops and
-    centre lines of one figure must go with its conversion, not pile up in a cache."""
-    made = []
+    """A batch worker converts many figures in one process: the parts' clouds, KD-trees, grown
+    grid cells, loops and centre lines of one figure must go with its conversion, not pile up in a cache."""
+    made, clouds, cells = [], [], []
     start = extract_joints_module._Clouds.__init__
+    cloud_of, grown = geometry.PointCloud.of.__func__, geometry.PointCloud.grown
 
     def recording(self, *args, **kwargs):
         start(self, *args, **kwargs)
         made.append(weakref.ref(self))
 
+    def recording_cloud(cls, *args):
+        cloud = cloud_of(cls, *args)
+        clouds.append(weakref.ref(cloud))
+        return cloud
+
+    def recording_cells(self, reach):
+        keys = grown(self, reach)
+        cells.append(weakref.ref(keys))
+        return keys
+
     monkeypatch.setattr(extract_joints_module._Clouds, "__init__", recording)
+    monkeypatch.setattr(geometry.PointCloud, "of", classmethod(recording_cloud))
+    monkeypatch.setattr(geometry.PointCloud, "grown", recording_cells)
     figure = sample_figure("unwelded")
     for _ in range(3):
         extract_joints(map_parts(obj.read(figure.obj)))
     gc.collect()
     assert len(made) == 3 and all(ref() is None for ref in made)
+    assert len(clouds) > 3 and len(cells) > 3, "the test must see the clouds and their grown cells"
+    assert all(ref() is None for ref in clouds) and all(ref() is None for ref in cells)
+
+
+def test_the_rules_can_be_swept_without_patching_the_module():
+    """A shoulder SOCKET_SIDE radii off the arm's axis moves, with 0.4 for 0.3, by a tenth of the
+    arm's radius (a few millimetres) toward the socket; the knees, from the bones' tips, stay; and
+    r0_fraction given alone is the rules' own."""
+    figure = map_parts(obj.read(shared_figure("KoreanCharacter06Ga").obj))
+    default = extract_joints(figure)
+    wider = extract_joints(figure, rules=dataclasses.replace(DEFAULT_RULES, socket_side=0.4))
+    for side in "lr":
+        moved = np.linalg.norm(wider.joints[side + "Shldr"].centre - default.joints[side + "Shldr"].centre)
+        assert 0.001 * figure.height < moved < 0.02 * figure.height, moved / figure.height
+        assert np.array_equal(wider.joints[side + "Shin"].centre, default.joints[side + "Shin"].centre)
+    same = extract_joints(figure, r0_fraction=DEFAULT_RULES.r0_fraction)
+    assert all(np.array_equal(same.joints[p].centre, default.joints[p].centre) for p in default.joints)
 
 
 def _crowded_cylinder(crowd: float, rings: int = 21, around: int = 24, length: float = 10.0):
