@@ -1,10 +1,5 @@
-"""Stage 5: assemble the H-Anim humanoid: joint hierarchy, segments with their meshes, sites.
-
-A rigid skin: each part's mesh becomes the geometry of its joint's segment.
-Coordinates stay in the humanoid's frame, so every joint's ``center`` is in
-that frame too and a joint at rest has no rotation or translation.  A joint's
-parent is the joint of its nearest present Poser ancestor that is also one
-of its ancestors in the standard, so the hierarchy is always legal.
+"""Assemble the H-Anim humanoid: its joint hierarchy in the humanoid's frame, a segment per part
+with its mesh, the sites, and optionally one skin; bench/ACCURACY.md gives the reasons.
 """
 
 from __future__ import annotations
@@ -16,17 +11,16 @@ import numpy as np
 from . import tables
 from .errors import ConversionError
 from .model import Figure, Geometry, Humanoid, HumanoidJoint, Mesh, Part, Segment, Skeleton, Skin
+from .options import SKINS
 from .skin import skin_weights
-
-SKIN_KINDS = ("segments", "skinned")
 
 
 def build_humanoid(figure: Figure, skeleton: Skeleton, name: str | None = None, info: list[str] | None = None,
                    skin: str = "segments", smooth_weights: bool = False) -> Humanoid:
     """The H-Anim humanoid: its joint tree, a segment per part, and with ``skin="skinned"`` one
     skin weighted to the joints as well (smoothly across the seams with ``smooth_weights``)."""
-    if skin not in SKIN_KINDS:
-        raise ValueError(f"skin must be one of {', '.join(SKIN_KINDS)}")
+    if skin not in SKINS:
+        raise ValueError(f"skin must be one of {', '.join(SKINS)}")
     standard = tables.standard(figure.hanim_version)
     _check_joint_names(figure, standard)
     root = HumanoidJoint(standard.root, skeleton.root.copy(), None, None)
@@ -65,6 +59,7 @@ def build_humanoid(figure: Figure, skeleton: Skeleton, name: str | None = None, 
 
 
 def skinned(figure: Figure, skeleton: Skeleton, smooth: bool, renumber: np.ndarray | None = None) -> Skin:
+    """One skin over every part, weighted to the joints (smoothly across the seams with ``smooth``)."""
     body, weights = skin_weights(figure, skeleton, smooth)
     geometry = segment_geometry(figure.mesh, body, renumber)
     # the file's normals would stay put while the skin bends: leave shading to the browser
@@ -119,6 +114,7 @@ def _check_joint_names(figure: Figure, standard: tables.Standard) -> None:
 
 
 def _legal_parent(figure: Figure, part: Part, standard: tables.Standard) -> str:
+    """The joint of part's nearest present ancestor that is also its joint's ancestor in the standard, else the root."""
     allowed = set(standard.ancestors(part.joint))
     ancestor = part.parent
     while ancestor is not None:

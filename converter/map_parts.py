@@ -1,10 +1,6 @@
-"""Stage 2: name the mesh's groups as body parts and map each part to its H-Anim joint.
-
-A group's name is matched against the Poser part table and its aliases,
-after dropping a ``:N`` figure suffix; a ``g`` line with several names uses
-the first one that is a known part.  Parts missing from the figure are
-skipped: a part's parent is its nearest present ancestor in the Poser
-hierarchy.  Groups that are no known part join the part they touch most.
+"""Name the mesh's groups as body parts (poser-parts.tsv and its aliases) and map each to its
+H-Anim joint: a part's parent is its nearest present Poser ancestor, and a group that is no known
+part joins the part it touches most.
 """
 
 from __future__ import annotations
@@ -22,7 +18,9 @@ from . import tables
 from .errors import ConversionError
 from .model import Figure, Mesh, Part
 
-_FIGURE_SUFFIX = re.compile(r"^(.*?):(\d+)$")
+_FIGURE_SUFFIX = re.compile(r"^(.*?):(\d+)$")  # a group name's ":N" figure number
+SHOWN_GROUPS = 5  # an error for a file of no known parts names its first groups, this many
+NAME_WIDTH = 60  # a name in a message is cut to this many characters
 
 
 @dataclass(frozen=True)
@@ -33,12 +31,14 @@ class PartMap:
     aliases: dict[str, str]
 
     def canonical(self, name: str) -> str | None:
+        """The part a name or alias stands for, or None."""
         if name in self.parts:
             return name
         return self.aliases.get(name)
 
 
 def part_map(version: str = "1.0", overrides: str | Path | None = None) -> PartMap:
+    """The part table for the H-Anim version, with the overrides of a TOML or JSON part map file."""
     parts = dict(tables.poser_parts(version))
     aliases = dict(tables.poser_aliases())
     if overrides is not None:
@@ -104,7 +104,7 @@ def map_parts(mesh: Mesh, version: str = "1.0", mapping: PartMap | None = None) 
     group_code = _name_groups(mesh, mapping, names, warnings)
     face_code = group_code[mesh.face_group]
     if (face_code < 0).all():
-        shown = ", ".join(shorten(" ".join(g)) for g in mesh.group_names[:5])
+        shown = ", ".join(shorten(" ".join(g)) for g in mesh.group_names[:SHOWN_GROUPS])
         raise ConversionError(f"no known body part among the groups ({shown})", mesh.source, mesh.group_lines[0])
     face_code = _merge_unknown_groups(mesh, face_code, group_code, names, warnings)
     parts = _build_parts(mesh, mapping, names, face_code)
@@ -238,7 +238,7 @@ def _check_root(parts: dict[str, Part], mesh: Mesh) -> None:
         )
 
 
-def shorten(text: str, width: int = 60) -> str:
+def shorten(text: str, width: int = NAME_WIDTH) -> str:
     """A name fit for a one-line message: printable, and cut when long."""
     text = text.encode("unicode_escape").decode("ascii") if not text.isprintable() else text
     return text if len(text) <= width else text[: width - 1] + "…"

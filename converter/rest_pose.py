@@ -1,19 +1,6 @@
-"""Stage 5, between extract_joints and build_humanoid: stand the figure in the humanoid's frame.
-
-In every mode the figure is turned to face +Z and its origin put on the ground between its feet,
-as H-Anim's default position has it.  With a rest pose (hanim or tpose), each segment is also
-turned rigidly about its joint into that pose, and the posture the figure was modelled in is
-kept as each segment's rotation from rest (Skeleton.posture), which the humanoid's joints then
-carry as their initial rotations.
-
-A segment's rotation from rest carries its rest bone direction (rest-poses.tsv) onto the
-direction from its joint to the next joint of the figure.  The twist about the bone comes from
-the directions of the joints beyond: across the pelvis from hip to hip, across the chest from
-collar to collar, and for a limb from the bend of its child joint (the knee, the elbow, the
-ankle).  A straight limb gives no twist: it turns the least way from its parent.  A segment
-without a rest direction (head, hands, feet, fingers) keeps its posture relative to its parent.
-Joints on seams between parts that are not joined are found again in the un-posed geometry
-(settled), since such a seam shifts as the parts turn.
+"""Between extract_joints and build_humanoid: stand the figure in the humanoid's frame, facing +Z
+on the ground between its feet, and turn each segment about its joint into a rest pose, keeping
+the posture as rotations from rest; bench/ACCURACY.md gives the reasons.
 """
 
 from __future__ import annotations
@@ -23,12 +10,15 @@ import dataclasses
 import numpy as np
 
 from . import tables
+from .constants import tol
 from .extract_joints import extract_joints, standing_height
+from .geometry import unit
 from .kinematics import UP, Body, homogeneous, least_turn
 from .model import Figure, Skeleton
+from .options import REST_POSES
 from .rigid import move_mesh, part_body
 
-REST_POSES = ("as-is", "hanim", "tpose")
+QUARTER_TURN = 90.0  # degrees
 SNAP_DEGREES = 15.0  # a facing this close to a quarter turn is taken to be exactly it
 DISAGREE_DEGREES = 60.0  # cues for the facing further apart than this are worth a warning
 BENT_DEGREES = 15.0  # a child joint bent less than this says nothing about the twist
@@ -78,7 +68,7 @@ def facing_cues(figure: Figure, skeleton: Skeleton) -> dict[str, np.ndarray]:
         if f"l_{pair}" in centre and f"r_{pair}" in centre:
             cues[f"{pair}s"] = np.cross(centre[f"l_{pair}"] - centre[f"r_{pair}"], UP)
     level = {name: cue * [1, 0, 1] for name, cue in cues.items()}
-    return {name: cue / np.linalg.norm(cue) for name, cue in level.items() if np.linalg.norm(cue) > 1e-9}
+    return {name: cue / np.linalg.norm(cue) for name, cue in level.items() if np.linalg.norm(cue) > tol.parallel}
 
 
 def facing_turn(figure: Figure, skeleton: Skeleton) -> tuple[float, list[str]]:
@@ -87,10 +77,10 @@ def facing_turn(figure: Figure, skeleton: Skeleton) -> tuple[float, list[str]]:
     if not cues:
         return 0.0, ["no feet, face, hips or shoulders to tell the facing by: kept as it is"]
     forward = sum(cues.values())
-    if np.linalg.norm(forward) < 1e-9:
+    if np.linalg.norm(forward) < tol.parallel:
         return 0.0, ["the facing cues cancel out: kept as it is"]
     heading = np.degrees(np.arctan2(forward[0], forward[2]))
-    quarter = 90.0 * round(heading / 90.0)
+    quarter = QUARTER_TURN * round(heading / QUARTER_TURN)
     if abs(heading - quarter) <= SNAP_DEGREES:
         heading = quarter
     warnings = [f"the {name} face {np.degrees(np.arctan2(cue[0], cue[2])):.0f} degrees, the figure {heading:.0f}"
@@ -142,16 +132,8 @@ def unposed(figure: Figure, skeleton: Skeleton, rest_pose: str) -> tuple[Figure,
 
 
 def settled(figure: Figure, skeleton: Skeleton, rest_pose: str) -> Skeleton:
-    """The joints found again in the rest geometry they un-pose, until they stay put.
-
-    A seam between parts that are not joined shifts as the parts turn against each other, so the
-    joints found in a posed figure are not quite those found in the same figure standing.  Found
-    again in the un-posed geometry, such a joint comes back toward the standing figure's.  Each
-    round takes the mean of where the rounds so far have put it: a seam's points come and go as
-    the parts move, and a full step can swing to and fro.  Joints on welded seams, in limbs'
-    ends and between bones' tips (extract_joints' other methods) are the same in any posture and
-    stay as they are.
-    """
+    """The skeleton with its joints on loose seams found again in the rest geometry they un-pose,
+    each round moving them to the mean of the rounds so far, until they settle (else with a warning)."""
     moving = [name for name, joint in skeleton.joints.items() if joint.on_loose_seam]
     if not moving:
         return skeleton
@@ -220,7 +202,7 @@ def segment_rotations(body: Body, rest_pose: str) -> np.ndarray:
         toward = _toward(body, names, index, i, bone, spine) if bone else None
         if toward is None:
             continue
-        rest, now = np.asarray(bone.direction[rest_pose]), _unit(body.centre[toward] - body.centre[i])
+        rest, now = np.asarray(bone.direction[rest_pose]), unit(body.centre[toward] - body.centre[i])
         twist = _twist(body, names, index, i, toward, bone, across, bones, spine, rest_pose)
         if twist is not None:
             rest_side, now_side = twist
@@ -232,8 +214,7 @@ def segment_rotations(body: Body, rest_pose: str) -> np.ndarray:
 
 def _toward(body: Body, names: list[str], index: dict, i: int, bone, spine: set) -> int | None:
     """The joint the segment of joint i points to: a child joint of i, or for the spine the next
-    spine joint up that lies apart from i (the pelvis's joint and the lowest vertebra's can share
-    their centre: both sit on the seam of hip and waist)."""
+    spine joint up that lies more than MIN_BONE apart from i; None when there is none."""
     children = [c for c in range(body.size) if body.parent[c] == i]
     if bone.toward != "spine":
         c = index.get(bone.toward)
@@ -260,7 +241,7 @@ def _twist(body, names, index, i, toward, bone, across, bones, spine, rest_pose)
         beyond = next((c for c in range(body.size) if body.parent[c] == toward), None)
     if beyond is None:
         return None
-    now, next_bone = _unit(body.centre[toward] - body.centre[i]), _unit(body.centre[beyond] - body.centre[toward])
+    now, next_bone = unit(body.centre[toward] - body.centre[i]), unit(body.centre[beyond] - body.centre[toward])
     if _degrees_between(now, next_bone) < BENT_DEGREES:
         return None
     return np.asarray(hinge), np.cross(now, next_bone)
@@ -268,16 +249,18 @@ def _twist(body, names, index, i, toward, bone, across, bones, spine, rest_pose)
 
 def _frame(axis: np.ndarray, side: np.ndarray) -> np.ndarray:
     """The right-handed frame of a unit axis and the part of side square to it."""
-    second = _unit(side - (side @ axis) * axis)
+    second = unit(side - (side @ axis) * axis)
     return np.stack([axis, second, np.cross(axis, second)], axis=1)
 
 
 def _about_up(angle: float) -> np.ndarray:
+    """The turn by angle (radians) about +Y."""
     c, s = np.cos(angle), np.sin(angle)
     return np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
 
 
 def _centres_by_hanim_1_name(figure: Figure, skeleton: Skeleton) -> dict[str, np.ndarray]:
+    """Each joint's centre, by the joint's H-Anim 1.0 name."""
     equivalents = tables.hanim_1_equivalents()
     return {equivalents.get(figure.parts[p].joint, figure.parts[p].joint): j.centre
             for p, j in skeleton.joints.items() if p in figure.parts}
@@ -293,8 +276,5 @@ def _points_of(figure: Figure, joints: list[str]) -> np.ndarray:
 
 
 def _degrees_between(a: np.ndarray, b: np.ndarray) -> float:
-    return float(np.degrees(np.arccos(np.clip(_unit(a) @ _unit(b), -1, 1))))
-
-
-def _unit(v: np.ndarray) -> np.ndarray:
-    return v / np.linalg.norm(v)
+    """The angle between two directions, in degrees."""
+    return float(np.degrees(np.arccos(np.clip(unit(a) @ unit(b), -1, 1))))

@@ -1,7 +1,5 @@
-"""The rigid skin: a figure's mesh moved segment by segment, each part with its joint.
-
-A vertex that several parts share (a welded seam) follows the part furthest down the
-hierarchy, so every child segment moves exactly rigidly and the seams stay closed.
+"""The rigid skin: a figure's mesh moved segment by segment, each part with its joint, a vertex
+that several parts share with the part furthest down the hierarchy.
 """
 
 from __future__ import annotations
@@ -40,6 +38,7 @@ def move_mesh(figure: Figure, body: Body, motions: np.ndarray) -> Mesh:
 
 
 def _depths(body: Body) -> np.ndarray:
+    """Each joint's depth in the hierarchy: 0 for the root."""
     depth = np.zeros(body.size, dtype=np.int64)
     for i in range(body.size):
         depth[i] = depth[body.parent[i]] + 1 if body.parent[i] >= 0 else 0

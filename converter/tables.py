@@ -1,7 +1,5 @@
-"""The standard tables of schemas/, loaded in this one place.
-
-The tables ship inside the installed package (converter/schemas) and sit in
-schemas/ beside the package in a source checkout.
+"""The standard tables of schemas/, loaded in this one place: from the installed package
+(converter/schemas), or from schemas/ beside the package in a source checkout.
 """
 
 from __future__ import annotations
@@ -17,6 +15,7 @@ HANIM_VERSIONS = ("1.0", "2.0")
 
 
 def schemas_dir() -> Path:
+    """The folder of the tables: the installed package's, else the source checkout's."""
     installed = resources.files("converter") / "schemas"
     if installed.is_dir():
         return Path(str(installed))
@@ -24,6 +23,7 @@ def schemas_dir() -> Path:
 
 
 def read_table(name: str) -> list[dict[str, str]]:
+    """The rows of a tab-separated table, by column name, its # comment lines left out."""
     with open(schemas_dir() / name, encoding="utf-8", newline="") as f:
         lines = [line for line in f if not line.startswith("#")]
     return list(csv.DictReader(lines, delimiter="\t"))
@@ -48,9 +48,11 @@ class Standard:
 
     @property
     def root(self) -> str:
+        """The joint with no parent."""
         return next(j.name for j in self.joints.values() if j.parent is None)
 
     def ancestors(self, joint: str) -> list[str]:
+        """The joint's parent, its parent's parent, and so on up to the root."""
         chain = []
         parent = self.joints[joint].parent
         while parent is not None:
@@ -59,6 +61,7 @@ class Standard:
         return chain
 
     def is_site_name(self, name: str) -> bool:
+        """Whether the name is a site of the standard, or a feature point's _pt, _tip or _view."""
         if name in self.sites:
             return True
         stem, _, suffix = name.rpartition("_")
@@ -66,16 +69,19 @@ class Standard:
 
     @functools.cached_property
     def feature_points(self) -> frozenset[str]:
+        """The sites' names without _pt or _tip, and their VRML97 names."""
         stems = {n.rsplit("_", 1)[0] if n.endswith(("_pt", "_tip")) else n for n in self.sites}
         return frozenset(stems | set(self.vrml97_sites))
 
     @functools.cached_property
     def vrml97_sites(self) -> frozenset[str]:
+        """The sites' names as VRML97 has them."""
         return frozenset(self.vrml97_names.get(s, s) for s in self.sites)
 
 
 @functools.lru_cache(maxsize=None)
 def standard(version: str) -> Standard:
+    """One edition of H-Anim (HANIM_VERSIONS), from its joints' and sites' tables."""
     if version not in HANIM_VERSIONS:
         raise ValueError(f"H-Anim version {version!r} is not one of {', '.join(HANIM_VERSIONS)}")
     joints = {}
@@ -109,6 +115,7 @@ CENTRE_SOURCES = ("seam", "sphere", "socket", "axis", "ends", "section", "dorsal
 
 @functools.lru_cache(maxsize=None)
 def poser_parts(version: str) -> dict[str, PartDef]:
+    """poser-parts.tsv by part name, with the joints and end sites of the H-Anim version."""
     suffix = "" if version == "1.0" else "_2"
     return {
         row["part"]: PartDef(
@@ -137,6 +144,7 @@ class Proportion:
 
 @functools.lru_cache(maxsize=None)
 def limb_proportions() -> tuple[Proportion, ...]:
+    """The rows of limb-proportions.tsv."""
     return tuple(Proportion(r["part"], r["next"], float(r["longest"]), r["than"], r["than_next"])
                  for r in read_table("limb-proportions.tsv"))
 
@@ -162,6 +170,7 @@ class RestDirection:
 
 @functools.lru_cache(maxsize=None)
 def rest_directions() -> list[RestDirection]:
+    """The rows of rest-poses.tsv."""
     vector = lambda text: tuple(float(v) for v in text.split()) if text.strip() else None  # noqa: E731
     return [RestDirection(row["kind"], row["joint"], row["from"], row["toward"],
                           {pose: vector(row[pose]) for pose in ("hanim", "tpose")},
@@ -171,6 +180,7 @@ def rest_directions() -> list[RestDirection]:
 
 @functools.lru_cache(maxsize=None)
 def poser_aliases() -> dict[str, str]:
+    """Alias -> the Poser part it names (poser-aliases.tsv)."""
     return {row["alias"]: row["part"] for row in read_table("poser-aliases.tsv")}
 
 
@@ -215,6 +225,7 @@ class NodeDef:
 
 @functools.lru_cache(maxsize=None)
 def x3d_nodes() -> dict[str, NodeDef]:
+    """The rows of x3d-nodes.tsv, by node name."""
     return {row["node"]: NodeDef(row["node"], row["containerField"], row.get("vrml97") or None)
             for row in read_table("x3d-nodes.tsv")}
 

@@ -1,8 +1,5 @@
-"""Stage 3: bring the figure into H-Anim's frame: metres, Y up.
-
-With ``auto`` the unit is the one that makes the figure's height that of a
-person, 1.2 to 2.2 m; the ranges of the units don't overlap, so at most one
-fits.
+"""Bring the figure into H-Anim's frame: metres, Y up, in the unit given or, with ``auto``, the
+one that makes its height a person's (PERSON_HEIGHT).
 """
 
 from __future__ import annotations
@@ -23,7 +20,7 @@ METRES_PER_UNIT = {
     "pnu": 2.62128,  # Poser native unit: 8.6 feet
 }
 UNIT_NAMES = ("auto", *METRES_PER_UNIT)
-PERSON_HEIGHT = (1.2, 2.2)
+PERSON_HEIGHT = (1.2, 2.2)  # metres, lowest and highest; no two units' ranges overlap, so at most one fits
 UP_AXES = ("y", "z")
 
 
@@ -52,6 +49,7 @@ def to_y_up(points: np.ndarray, up: str) -> np.ndarray:
 
 
 def from_y_up(points: np.ndarray, up: str) -> np.ndarray:
+    """The inverse of to_y_up."""
     return points[:, [0, 2, 1]] * np.array([1.0, -1.0, 1.0]) if up == "z" else points
 
 
@@ -76,7 +74,8 @@ def to_metres(figure: Figure, units: str = "auto", up: str = "y") -> Figure:
         if not fits:
             metres = height * METRES_PER_UNIT[name]
             warnings.append(
-                f"height {height:g} fits no unit for a 1.2-2.2 m person; taking {name} ({metres:.3g} m). "
+                f"height {height:g} fits no unit for a {PERSON_HEIGHT[0]:g}-{PERSON_HEIGHT[1]:g} m person; "
+                f"taking {name} ({metres:.3g} m). "
                 "Use --units to say which."
             )
     scale = METRES_PER_UNIT[name]
