@@ -1,18 +1,6 @@
 """The humanoid as a multi-rigid-body system: joint frames, homogeneous transforms, Jacobian, IK.
 
-Each joint i has a rest centre c_i and a rest frame F_i (columns X, Y, Z in
-the humanoid's frame): X points from the parent joint to this one, Z is the
-joint axis, taken as the parent's Z made perpendicular to X, and Y = Z x X
-completes a right-handed frame.  The root's frame is the humanoid's own (Y up).
-
-A pose gives each joint three angles (alpha, beta, gamma) relative to the
-rest pose, and its rotation in its own frame is
-    R_i = Rot(z, gamma) Rot(y, beta) Rot(x, alpha).
-Joint i's pose relative to its parent is the 4x4 transform
-    T_i = [F_p^T F_i | F_p^T (c_i - c_p)] [R_i | 0],
-and products along the chain give world poses A_i = A_p T_i.  In X3D terms a
-joint's ``rotation`` field is Q_i = F_i R_i F_i^T about its ``center``, and
-the segment's rest geometry moves by A_i A_i(0)^-1 = M_p T(c_i) Q_i T(-c_i).
+Conventions (frames, angle order, X3D rotations) and their derivation: bench/MOTION.md.
 """
 
 from __future__ import annotations
@@ -22,9 +10,21 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .constants import tol
 from .model import Humanoid
 
+# H-Anim's default position: facing +Z, +Y up, +X to the humanoid's left
 UP = np.array([0.0, 1.0, 0.0])  # the humanoid's up, as in OBJ files and X3D
+FORWARD = np.array([0.0, 0, 1])  # the way the humanoid faces
+RIGHT = np.array([-1.0, 0, 0])  # the humanoid's right
+X_AXIS, Y_AXIS, Z_AXIS = np.eye(3)  # a joint's own axes, in its frame
+NO_AXIS = Z_AXIS  # the axis written for no rotation
+SIDE_AXES = (X_AXIS, Z_AXIS)  # crossed with a direction to find one square to it: the first not near it
+NEAR_AXIS = 0.9  # a unit direction with this much of an axis lies too near it to cross
+# solve_ik's defaults
+IK_DAMPING = 0.05  # damped least squares' damping, in metres
+IK_ITERATIONS = 200  # most linearised steps
+IK_MAX_STEP = 0.15  # the largest turn of a joint in one step, radians
 
 
 def rot_x(a: np.ndarray) -> np.ndarray:
@@ -61,17 +61,15 @@ def angles_of(rotation: np.ndarray) -> np.ndarray:
 
 
 def axis_angle(rotation: np.ndarray) -> np.ndarray:
-    """Rotation matrices (..., 3, 3) as X3D SFRotation rows (x, y, z, angle), angle in [0, pi].
-
-    The angle comes from atan2(|sin|, cos), accurate for small angles too.
-    """
+    """Rotation matrices (..., 3, 3) as X3D SFRotation rows (x, y, z, angle), angle in [0, pi]
+    (from atan2(|sin|, cos), accurate for small angles too)."""
     r = np.asarray(rotation, dtype=float)
     skew = np.stack([r[..., 2, 1] - r[..., 1, 2], r[..., 0, 2] - r[..., 2, 0], r[..., 1, 0] - r[..., 0, 1]], -1) / 2
     sine = np.linalg.norm(skew, axis=-1)
     cosine = (np.trace(r, axis1=-2, axis2=-1) - 1) / 2
     angle = np.arctan2(sine, cosine)
-    axis = skew / np.where(sine > 1e-12, sine, 1.0)[..., None]
-    near_half_turn = (sine < 1e-6) & (cosine < 0)
+    axis = skew / np.where(sine > tol.zero, sine, 1.0)[..., None]
+    near_half_turn = (sine < tol.direction) & (cosine < 0)
     if np.any(near_half_turn):
         # sin ~ 0 near pi: the axis is the largest column of R + I
         symmetric = r + np.eye(3)
@@ -79,7 +77,7 @@ def axis_angle(rotation: np.ndarray) -> np.ndarray:
         column = np.take_along_axis(symmetric, best[..., None, None], axis=-1)[..., 0]
         column = column / np.linalg.norm(column, axis=-1, keepdims=True)
         axis = np.where(near_half_turn[..., None], column, axis)
-    axis = np.where((sine <= 1e-12)[..., None] & ~near_half_turn[..., None], np.array([0.0, 0.0, 1.0]), axis)
+    axis = np.where((sine <= tol.zero)[..., None] & ~near_half_turn[..., None], NO_AXIS, axis)
     return np.concatenate([axis, angle[..., None]], -1)
 
 
@@ -93,8 +91,8 @@ def rotations_of(axes: np.ndarray, angles: np.ndarray) -> np.ndarray:
     """Rotation matrices (k, 3, 3) about k axes, not necessarily unit, by k angles; a zero axis
     gives the identity."""
     norms = np.linalg.norm(axes, axis=1)
-    k = axes / np.where(norms < 1e-12, 1.0, norms)[:, None]
-    angles = np.where(norms < 1e-12, 0.0, angles)
+    k = axes / np.where(norms < tol.zero, 1.0, norms)[:, None]
+    angles = np.where(norms < tol.zero, 0.0, angles)
     skew = np.zeros((len(k), 3, 3))
     skew[:, 0, 1], skew[:, 0, 2], skew[:, 1, 2] = -k[:, 2], k[:, 1], -k[:, 0]
     skew -= skew.transpose(0, 2, 1)
@@ -107,8 +105,8 @@ def least_turn(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     axis = np.cross(a, b)
     sine = float(np.linalg.norm(axis))
     angle = np.arctan2(sine, float(a @ b))
-    if sine < 1e-9 and a @ b < 0:
-        axis = np.cross(a, [1.0, 0, 0] if abs(a[0]) < 0.9 else [0, 0, 1.0])
+    if sine < tol.parallel and a @ b < 0:
+        axis = np.cross(a, SIDE_AXES[0] if abs(a[0]) < NEAR_AXIS else SIDE_AXES[1])
     return rotation_of(np.r_[axis, angle])
 
 
@@ -216,19 +214,16 @@ class Body:
         return set(self.chain(None, joint))
 
     def jacobian(self, angles: np.ndarray, chain: list[int], joint: str, rest_point: np.ndarray) -> np.ndarray:
-        """J (6 x 3k): the end point's linear and angular velocity per joint rate of the chain (eq. 6-8).
-
-        For R = Rz(gamma) Ry(beta) Rx(alpha) in a joint's base orientation B,
-        the rates of (alpha, beta, gamma) turn about B Rz Ry x, B Rz y and B z.
-        """
+        """J (6 x 3k): the end point's linear and angular velocity per joint rate of the chain
+        (eq. 6-8): the rates of (alpha, beta, gamma) turn about B Rz Ry x, B Rz y and B z."""
         poses = self.world_poses(angles)
         end = self.point(angles, joint, rest_point)
         axes = []
         for i in chain:
             alpha, beta, gamma = angles[i]
             base = poses[i][:3, :3] @ euler_zyx(angles[i]).T  # the joint's frame before its own rotation
-            axes.append(np.stack([base @ rot_z(gamma) @ rot_y(beta) @ [1.0, 0, 0], base @ rot_z(gamma) @ [0, 1.0, 0],
-                                  base @ [0, 0, 1.0]], axis=1))
+            axes.append(np.stack([base @ rot_z(gamma) @ rot_y(beta) @ X_AXIS, base @ rot_z(gamma) @ Y_AXIS,
+                                  base @ Z_AXIS], axis=1))
         return _velocity_jacobian(axes, [poses[i][:3, 3] for i in chain], end,
                                   [i in self.ancestors(joint) for i in chain])
 
@@ -254,14 +249,14 @@ def rest_frames(parent: np.ndarray, centre: np.ndarray) -> np.ndarray:
         inherited = frames[parent[i]]
         bone = centre[i] - centre[parent[i]]
         length = np.linalg.norm(bone)
-        if length < 1e-9:
+        if length < tol.parallel:
             frames[i] = inherited
             continue
         x = bone / length
         z = None
         for reference in (inherited[:, 2], inherited[:, 1], inherited[:, 0]):
             candidate = reference - (reference @ x) * x
-            if np.linalg.norm(candidate) > 1e-6:
+            if np.linalg.norm(candidate) > tol.direction:
                 z = candidate / np.linalg.norm(candidate)
                 break
         y = np.cross(z, x)
@@ -283,16 +278,11 @@ class Target:
 
 
 def solve_ik(body: Body, chain: list[int], targets: list[Target], angles: np.ndarray | None = None,
-             max_angle: np.ndarray | None = None, damping: float = 0.05, iterations: int = 200,
-             rest_weight: float = 0.0, max_step: float = 0.15, tolerance: float = 1e-7) -> np.ndarray:
-    """Damped least squares on the stacked Jacobians of the targets.
-
-    Each iteration linearises about the current pose: the Jacobian of eq. 6-8
-    at zero increments, whose axes are the joint's current frame, so there is
-    no gimbal lock; the increments are applied in each joint's own frame.
-    ``max_angle`` (per joint, radians) limits how far a joint turns from rest;
-    ``rest_weight`` pulls the chain toward rest where the targets leave freedom.
-    """
+             max_angle: np.ndarray | None = None, damping: float = IK_DAMPING, iterations: int = IK_ITERATIONS,
+             rest_weight: float = 0.0, max_step: float = IK_MAX_STEP, tolerance: float = tol.identity) -> np.ndarray:
+    """The chain's angles that bring the targets nearest their goals (damped least squares), from
+    ``angles``; ``max_angle`` (per joint, radians) limits each joint's turn from rest, and
+    ``rest_weight`` pulls toward rest where the targets leave freedom."""
     local = euler_zyx(body.zero() if angles is None else angles)
     ancestry = {t.joint: body.ancestors(t.joint) for t in targets}
     for _ in range(iterations):
@@ -321,7 +311,7 @@ def solve_ik(body: Body, chain: list[int], targets: list[Target], angles: np.nda
             if held.any():
                 jac[:, np.repeat(held, 3)] = 0.0
                 step = _damped_step(jac, error, damping)
-        step *= min(1.0, max_step / max(np.linalg.norm(step, axis=1).max(), 1e-12))  # keep the direction
+        step *= min(1.0, max_step / max(np.linalg.norm(step, axis=1).max(), tol.zero))  # keep the direction
         local[chain] = local[chain] @ euler_zyx(step)
         if max_angle is not None:
             local[chain] = _clamp_rotations(local[chain], max_angle[chain])
@@ -337,7 +327,7 @@ def _damped_step(jac: np.ndarray, error: np.ndarray, damping: float) -> np.ndarr
 def _beyond_limit(rotations: np.ndarray, step: np.ndarray, limit: np.ndarray) -> np.ndarray:
     """Joints already at their limit that the step would turn further."""
     now = axis_angle(rotations)[:, 3]
-    return (now >= limit - 1e-9) & (axis_angle(rotations @ euler_zyx(step))[:, 3] > now)
+    return (now >= limit - tol.parallel) & (axis_angle(rotations @ euler_zyx(step))[:, 3] > now)
 
 
 def _clamp_rotations(rotations: np.ndarray, limit: np.ndarray) -> np.ndarray:

@@ -8,13 +8,14 @@ import numpy as np
 import pytest
 
 from conftest import SAMPLES, require_shared, sample_names, shared_models
-from converter.animate import READY_AT, TOUCH, clearance, plan_salute, rotations_at
+from converter.animate import READY_AT, TOUCH, plan_salute, rotations_at
 from converter.errors import ConversionError
 from converter.formats import obj
 from converter.kinematics import Body, axis_angle
 from converter.pipeline import Options, build, convert
 from converter.pose import joint_rotations, pose_mesh
 from converter.validate import parse_document
+from support.clearance import clearance
 
 CASES = [("shared", n) for n in shared_models()] + [("sample", n) for n in sample_names()]
 

@@ -1,0 +1,31 @@
+"""Motion as keyframed joint rotations: the salute fitted to each figure, or keys from a JSON file.
+
+Modules: plan (aiming the salute), path (its keys), collision (what the arm must miss),
+playback (as a browser interpolates), keyframes (from files), names, parts.  Reasons: bench/MOTION.md.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..model import Humanoid, Motion
+from .collision import Obstacles
+from .keyframes import load_json_object, motion_from_file, rotation_from_spec
+from .names import SALUTE_JOINTS, can_salute, in_hanim_1_names, in_hanim_1_names_of, in_names_of
+from .path import HOLD_UNTIL, READY_AT, SALUTE_AT, TOUCH, salute
+from .plan import SalutePlan, brow_point, plan_salute, salute_pose
+from .playback import angles_at, great_arc, rotations_at
+
+__all__ = ["HOLD_UNTIL", "Obstacles", "READY_AT", "SALUTE_AT", "SALUTE_JOINTS", "SalutePlan", "TOUCH", "angles_at",
+           "animate", "brow_point", "can_salute", "great_arc", "in_hanim_1_names", "in_hanim_1_names_of",
+           "in_names_of", "load_json_object", "motion_from_file", "plan_salute", "rotation_from_spec",
+           "rotations_at", "salute", "salute_pose"]
+
+
+def animate(humanoid: Humanoid, animation: str | Path | None = "salute") -> Motion | None:
+    """The motion named by ``animation``: 'salute', 'none' (None), or a JSON keyframe file."""
+    if animation in (None, "none"):
+        return None
+    if animation == "salute":
+        return salute(humanoid)
+    return motion_from_file(humanoid, Path(animation))
