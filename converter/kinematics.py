@@ -1,6 +1,6 @@
 """The humanoid as a multi-rigid-body system: joint frames, homogeneous transforms, Jacobian, IK.
 
-Conventions (frames, angle order, X3D rotations) and their derivation: bench/MOTION.md.
+Conventions (frames, angle order, X3D rotations) and the equations cited: bench/MOTION.md.
 """
 
 from __future__ import annotations
@@ -171,11 +171,11 @@ class Body:
         return np.linalg.inv(self.rest_poses())
 
     def local_transforms(self, angles: np.ndarray) -> np.ndarray:
-        """T_i: each joint's pose relative to its parent's frame (eq. 2-3)."""
+        """T_i: each joint's pose relative to its parent's frame (bench/MOTION.md, eq. 2)."""
         return self._local_from(euler_zyx(angles))
 
     def world_poses(self, angles: np.ndarray, root: np.ndarray | None = None) -> np.ndarray:
-        """A_i = A_p T_i: products along the chain (eq. 4-5); root is an extra 4x4 on the root."""
+        """A_i = A_p T_i: products along the chain (eq. 3); root is an extra 4x4 on the root."""
         return self._chain_products(self.local_transforms(angles), root)
 
     def segment_transforms(self, angles: np.ndarray, root: np.ndarray | None = None) -> np.ndarray:
@@ -215,7 +215,7 @@ class Body:
 
     def jacobian(self, angles: np.ndarray, chain: list[int], joint: str, rest_point: np.ndarray) -> np.ndarray:
         """J (6 x 3k): the end point's linear and angular velocity per joint rate of the chain
-        (eq. 6-8): the rates of (alpha, beta, gamma) turn about B Rz Ry x, B Rz y and B z."""
+        (eq. 5): the rates of (alpha, beta, gamma) turn about B Rz Ry x, B Rz y and B z."""
         poses = self.world_poses(angles)
         end = self.point(angles, joint, rest_point)
         axes = []
@@ -240,7 +240,7 @@ def _velocity_jacobian(axes: list[np.ndarray], centres: list[np.ndarray], end: n
 
 
 def rest_frames(parent: np.ndarray, centre: np.ndarray) -> np.ndarray:
-    """Local frames per paper section 3.1, parents first; degenerate bones keep the parent's frame."""
+    """Each joint's rest frame F_i (bench/MOTION.md), parents first; degenerate bones keep the parent's frame."""
     frames = np.empty((len(parent), 3, 3))
     for i in range(len(parent)):
         if parent[i] < 0:

@@ -1,7 +1,6 @@
 """Motion as keyframed joint rotations: the salute fitted to each figure, or keys from a JSON file.
 
-Modules: plan (aiming the salute), path (its keys), collision (what the arm must miss),
-playback (as a browser interpolates), keyframes (from files), names, parts.  Reasons: bench/MOTION.md.
+plan aims the salute, path keys it, collision keeps it clear; playback, keyframes (bench/MOTION.md).
 """
 
 from __future__ import annotations

@@ -111,7 +111,10 @@ def winding_number(triangles: np.ndarray, points: np.ndarray) -> np.ndarray:
 
 
 def vertex_normals(points: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    """Area-weighted vertex normals of triangles, turned to point away from their centre."""
+    """Area-weighted vertex normals of triangles, turned to point away from their centre.
+
+    By hand: trimesh.geometry.mean_vertex_normals gives the same, but importing trimesh costs 0.5 s.
+    """
     a, b, c = faces.T
     face = np.cross(points[b] - points[a], points[c] - points[a])
     normals = np.zeros_like(points)
