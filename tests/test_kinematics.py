@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from conftest import require_shared
+from converter.animate.playback import great_arc
 from converter.kinematics import (Body, Target, angles_of, axis_angle, euler_zyx, least_turn, rot_x, rot_y, rot_z,
                                   rotation_of, rotation_vector, solve_ik)
 from converter.pipeline import Options, build
@@ -152,3 +153,25 @@ def test_ik_reaches_a_target_within_limits(body):
     assert turned.max() <= 1.6 + 1e-9 and turned[chain].max() > 0.3
     untouched = [i for i in range(body.size) if i not in chain]
     assert np.all(angles[untouched] == 0)
+
+
+def _quaternion_slerp(a_row, b_row, s):
+    """The rotation a browser's OrientationInterpolator plays: slerp of unit quaternions, shortest way."""
+    def quaternion(row):
+        return np.r_[np.cos(row[3] / 2), np.sin(row[3] / 2) * row[:3] / np.linalg.norm(row[:3])]
+    a, b = quaternion(a_row), quaternion(b_row)
+    b = -b if a @ b < 0 else b
+    theta = np.arccos(np.clip(a @ b, -1, 1))
+    w, x, y, z = (np.sin((1 - s) * theta) * a + np.sin(s * theta) * b) / np.sin(theta)
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+
+
+def test_the_great_arc_is_the_quaternion_slerp_a_browser_plays():
+    rng = np.random.default_rng(11)
+    for _ in range(50):
+        a_row, b_row = (np.r_[rng.normal(size=3), rng.uniform(0, np.pi)] for _ in range(2))
+        s = rng.uniform()
+        turned = great_arc(rotation_of(a_row), rotation_of(b_row), s)
+        assert np.abs(turned - _quaternion_slerp(a_row, b_row, s)).max() < 1e-9

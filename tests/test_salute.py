@@ -6,6 +6,7 @@ import json
 
 import numpy as np
 import pytest
+from scipy.spatial import cKDTree
 
 from conftest import SAMPLES, require_shared, sample_names, shared_models
 from converter.animate import READY_AT, TOUCH, plan_salute, rotations_at
@@ -15,9 +16,11 @@ from converter.kinematics import Body, axis_angle
 from converter.pipeline import Options, build, convert
 from converter.pose import joint_rotations, pose_mesh
 from converter.validate import parse_document
-from support.clearance import clearance
+from support.clearance import clearance, independent_clearance
 
 CASES = [("shared", n) for n in shared_models()] + [("sample", n) for n in sample_names()]
+PLAYED = 41  # fractions of the cycle at which the independent model looks at the hand
+HOLD = 0.5  # a fraction of the cycle in the middle of the hold at the brow
 
 
 def source(kind, name):
@@ -78,6 +81,41 @@ def test_the_hand_stays_clear_except_at_the_touch(built, kind, name):
     assert played.penetration[away].max() <= 1e-9 * height
     assert played.tip_to_brow[away].min() > TOUCH * height
     assert played.touch_gap <= 0.03 * height
+
+
+@pytest.fixture(scope="module")
+def played(built):
+    cache = {}
+
+    def get(kind, name):
+        if (kind, name) not in cache:
+            result = built(kind, name)
+            cache[kind, name] = independent_clearance(result.humanoid, result.motion, PLAYED)
+        return cache[kind, name]
+
+    return get
+
+
+@pytest.mark.parametrize("kind, name", CASES)
+def test_the_tip_touches_the_right_brow_of_the_head_itself(played, kind, name):
+    """Against the head segment's own vertices, not the plan's brow point."""
+    seen = played(kind, name)
+    tip = seen.tips[np.argmin(np.abs(seen.fractions - HOLD))]
+    low, high = seen.head.min(axis=0), seen.head.max(axis=0)
+    middle, half = (low + high) / 2, (high - low) / 2
+    assert cKDTree(seen.head).query(tip)[0] <= 0.04 * seen.height, "on the head's surface"
+    assert middle[1] < tip[1] < high[1], "above the eyes' level, half way up the head, and below its top"
+    assert tip[2] > middle[2], "in front"
+    assert middle[0] - tip[0] > 0.2 * half[0], "on the head's right side (-X)"
+
+
+@pytest.mark.parametrize("kind, name", CASES)
+def test_the_hand_stays_out_of_the_head_and_torso_as_the_test_measures_it(played, kind, name):
+    """The full-resolution head and torso, with the test's own winding number and distances."""
+    seen = played(kind, name)
+    away = (seen.fractions < READY_AT) | (seen.fractions > 1 - READY_AT)
+    assert seen.depths[away].max() <= 0.002 * seen.height
+    assert seen.depths.max() <= 0.03 * seen.height, "at the touch the hand presses into the brow, no deeper"
 
 
 def test_salute_survives_the_x3d_encoding(tmp_path, xsd33):
