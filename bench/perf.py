@@ -39,7 +39,7 @@ from converter.model import Mesh  # noqa: E402
 from converter.rest_pose import place  # noqa: E402
 from converter.units import to_metres  # noqa: E402
 from converter.validate import load_schema, validate  # noqa: E402
-from converter.write_x3d import ELEMENTS, write_x3d  # noqa: E402
+from converter.scene import ELEMENTS, x3d_document as write_x3d  # noqa: E402
 
 SHARED = REPO.parent / "shared"
 SCHEMAS = SHARED / "schemas" / "x3d"

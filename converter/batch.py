@@ -26,7 +26,7 @@ from typing import Callable
 from . import formats
 from .errors import ConversionError
 from .jobs import Extras, one_line, run_conversion
-from .pipeline import Options
+from .options import Options
 from .runtime import workers
 
 READY_TIMEOUT = 120.0  # seconds a worker waits for the others to start before it begins anyway

@@ -10,11 +10,16 @@ import click
 
 from . import __version__
 from .errors import ConversionError
-from .units import UNIT_NAMES, UP_AXES, height_text
+from .options import ANIMATIONS, FORMATS, REST_POSES, SKINS, UNITS, UP_AXES, X3D_VERSIONS, Options
 
 PROG = "poser2hanim"
 PROGRESS_FROM = 8 << 20  # bytes of input: smaller files convert in about a second
 COMPLETE_VAR = "_POSER2HANIM_COMPLETE"  # click's: _{PROG}_COMPLETE
+SHELLS = ("bash", "zsh", "fish")  # the shells `completion` writes a script for
+REPORT_KINDS = ("json", "csv")  # batch's --report: each file's joint report as OUTDIR/<stem>.joints.<kind>
+DEFAULTS = Options()
+DEFAULT_FORMAT = FORMATS[0]  # where no file name gives the encoding
+WRL_X3D_VERSION = "3.3"  # .wrl carries H-Anim 1.1 (VRML97), whose names are --x3d-version 3.3's
 
 
 def _known_output(ctx, param, value):
@@ -76,12 +81,14 @@ def main(context):
 
 # The options of a conversion: convert and batch take the same list
 
-_UNITS = click.option("--units", type=click.Choice(UNIT_NAMES), default="auto", show_default=True,
+_UNITS = click.option("--units", type=click.Choice(UNITS), default=DEFAULTS.units, show_default=True,
                       help="Unit of the OBJ's numbers; auto takes the one that makes a 1.2-2.2 m person.")
-_UP = click.option("--up", type=click.Choice(UP_AXES), default="y", show_default=True, help="The OBJ's up axis.")
+_UP = click.option("--up", type=click.Choice(UP_AXES), default=DEFAULTS.up, show_default=True,
+                   help="The OBJ's up axis.")
 _MAP = click.option("--map", "part_map", type=click.Path(dir_okay=False),
                     help="TOML or JSON file that extends the Poser part table.")
-_X3D_VERSION = click.option("--x3d-version", type=click.Choice(("3.3", "4.0")), default="3.3", show_default=True,
+_X3D_VERSION = click.option("--x3d-version", type=click.Choice(X3D_VERSIONS), default=DEFAULTS.x3d_version,
+                            show_default=True,
                             help="3.3: H-Anim 1.0 (ISO/IEC 19774:2006); 4.0: HAnim 2.0 names, loa, skeletalConfiguration.")
 CONVERSION_OPTIONS = (
     _UNITS,
@@ -91,18 +98,18 @@ CONVERSION_OPTIONS = (
                  help="X3D XSD file or folder to validate against [env: POSER2HANIM_SCHEMA_DIR; "
                       "default: the cache that `schema fetch` fills]."),
     _X3D_VERSION,
-    click.option("--skin", type=click.Choice(("segments", "skinned")), default="segments", show_default=True,
+    click.option("--skin", type=click.Choice(SKINS), default=DEFAULTS.skin, show_default=True,
                  help="segments: a rigid mesh per segment; skinned: one skin mesh weighted to the joints."),
     click.option("--smooth-weights", is_flag=True, help="With --skin skinned: blend the weights across the seams."),
-    click.option("--rest-pose", type=click.Choice(("as-is", "hanim", "tpose")), default="as-is", show_default=True,
+    click.option("--rest-pose", type=click.Choice(REST_POSES), default=DEFAULTS.rest_pose, show_default=True,
                  help="The default pose: as modelled; H-Anim's (arms down the sides); or arms out level. "
                       "hanim and tpose keep the modelled posture as the joints' initial rotations."),
     click.option("--xite-url", metavar="URL", help="For .html: the X_ITE script to load [default: its public CDN]."),
     click.option("--name", help="The humanoid's name (default: from the file name)."),
-    click.option("--animation", default="salute", show_default=True, metavar="salute|none|FILE.json",
+    click.option("--animation", default=DEFAULTS.animation, show_default=True,
+                 metavar="|".join((*ANIMATIONS, "FILE.json")),
                  help="The motion: the fitted salute, none, or keyframes from a JSON file (see README)."),
-    # formats.encodings(), spelt out so that the command line starts without loading the encoders
-    click.option("--format", "output_format", type=click.Choice(("x3d", "x3dv", "wrl", "x3dj", "json", "html")),
+    click.option("--format", "output_format", type=click.Choice(FORMATS),
                  help="The encoding where no file name gives one: OUT - (standard output) of convert, "
                       "every output of batch [default: x3d]."),
     click.option("-v", "--verbose", count=True, help="Say what was detected and found; twice: every joint and stage time."),
@@ -119,13 +126,11 @@ def conversion_options(command):
 
 
 def _options(fmt: str, units, up, part_map, schema, x3d_version, skin, smooth_weights, rest_pose, xite_url, name,
-             animation):
+             animation) -> Options:
     """The pipeline's Options from the conversion options, after the checks that need several of them."""
-    from .pipeline import Options
-
     if smooth_weights and skin != "skinned":
         raise click.UsageError("--smooth-weights needs --skin skinned")
-    if fmt == "wrl" and x3d_version != "3.3":
+    if fmt == "wrl" and x3d_version != WRL_X3D_VERSION:
         raise click.UsageError(".wrl carries H-Anim 1.1 (VRML97): use --x3d-version 3.3")
     return Options(units=units, up=up, part_map=part_map, schema=schema, name=name, animation=animation,
                    x3d_version=x3d_version, skin=skin, smooth_weights=smooth_weights, xite_url=xite_url,
@@ -160,7 +165,7 @@ def convert(source, target, report, preview, verbose, quiet, progress, output_fo
     from .formats import encoding_of
     from .jobs import Extras, run_conversion
 
-    fmt = (output_format or "x3d") if target == "-" else encoding_of(target)
+    fmt = (output_format or DEFAULT_FORMAT) if target == "-" else encoding_of(target)
     if target != "-" and output_format and output_format != fmt:
         raise click.UsageError(f"--format {output_format} disagrees with OUT's extension .{fmt}")
     _require_piped_stdin(source)
@@ -191,7 +196,7 @@ Examples:
 @click.option("-j", "--jobs", type=click.IntRange(1), metavar="N",
               help="Files converted at once, each in its own process [default: one per core].")
 @conversion_options
-@click.option("--report", type=click.Choice(("json", "csv")),
+@click.option("--report", type=click.Choice(REPORT_KINDS),
               help="Also write each file's joint report as OUTDIR/<stem>.joints.json or .csv.")
 @click.option("--preview", is_flag=True, help="Also draw each file as OUTDIR/<stem>.png (needs matplotlib).")
 def batch(sources, outdir, jobs, report, preview, verbose, quiet, progress, output_format, **settings):
@@ -205,7 +210,7 @@ def batch(sources, outdir, jobs, report, preview, verbose, quiet, progress, outp
 
     if "-" in sources:
         raise click.UsageError("batch reads files, not standard input: use `poser2hanim - OUT` for that")
-    fmt = output_format or "x3d"
+    fmt = output_format or DEFAULT_FORMAT
     options = _options(fmt, **settings)
     if preview:
         from .preview import require_matplotlib
@@ -248,7 +253,6 @@ def inspect(source, units, up, part_map, x3d_version, as_json):
     """Show what a conversion would find: parts and their H-Anim joints, unknown groups, units and
     height, the level of articulation (LOA), which seams are welded, and the warnings."""
     from .inspection import format_text, inspect_figure
-    from .pipeline import Options
 
     _require_piped_stdin(source)
     options = Options(units=units, up=up, part_map=part_map, x3d_version=x3d_version)
@@ -296,7 +300,7 @@ axes, R = Rot(z,gamma) Rot(y,beta) Rot(x,alpha); or {"axis_angle": [x, y, z, rad
 @click.argument("source", metavar="IN.obj")
 @click.argument("target", metavar="OUT.obj")
 @click.option("--angles", "angles", required=True, type=click.Path(dir_okay=False), help="JSON file of joint rotations.")
-@click.option("--up", type=click.Choice(UP_AXES), default="y", show_default=True, help="The OBJ's up axis.")
+@_UP
 @click.option("--map", "part_map", type=click.Path(dir_okay=False), help="TOML or JSON file that extends the part table.")
 def pose(source, target, angles, up, part_map):
     """Pose IN.obj by joint angles with the rigid skin and write OUT.obj, in the same units and axes."""
@@ -365,7 +369,7 @@ Examples:
 The scripts ask poser2hanim itself, through ${COMPLETE_VAR}:
 {COMPLETE_VAR}=bash_source poser2hanim prints the bash script too.
 """)
-@click.argument("shell", type=click.Choice(("bash", "zsh", "fish")))
+@click.argument("shell", type=click.Choice(SHELLS))
 def completion(shell):
     """Print the script that completes poser2hanim's commands, options and file names in SHELL."""
     from click.shell_completion import get_completion_class
@@ -470,6 +474,8 @@ def _say(message: str) -> None:
 
 def _describe(result, verbose: int) -> None:
     import numpy as np
+
+    from .units import height_text
 
     figure, humanoid = result.figure, result.humanoid
     units = figure.units

@@ -18,9 +18,10 @@ from .extract_joints import WELD_TOLERANCE, seam_r0, standing_height, welded_ver
 from .jobs import STDIN_NAME, STDIO, readable
 from .map_parts import group_part, part_map, shorten
 from .model import Figure
-from .pipeline import Options, build
+from .options import Options
+from .pipeline import build
 from .units import height_text
-from .write_x3d import X3D_VERSIONS
+from .scene import X3D_VERSIONS
 
 
 def inspect_figure(source: str | Path, options: Options | None = None) -> dict:

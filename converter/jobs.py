@@ -17,7 +17,8 @@ from typing import Callable, Iterator
 
 from . import formats
 from .errors import ConversionError
-from .pipeline import Options, Result, check_writable, convert
+from .options import Options
+from .pipeline import Result, check_writable, convert
 
 STDIO = "-"  # as a file name: standard input or standard output
 STDIN_NAME = "<stdin>"  # what messages call standard input

@@ -1,13 +1,36 @@
-"""The choices of the conversion options, defined once: the command line offers these, and the
-stages and registries that act on them are checked against them (tests/test_options.py).
+"""The conversion options, defined once: each option's choices (the first is its default), and
+Options, the settings of one conversion; the command line's choices and the registries that act
+on them are checked against these (tests/test_options.py).
 
 Light on purpose: the command line imports it to build its help without loading the pipeline.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from pathlib import Path
+
 X3D_VERSIONS = ("3.3", "4.0")  # 3.3: H-Anim 1.0 names; 4.0: HAnim 2.0 names
 SKINS = ("segments", "skinned")  # a rigid mesh per segment, or one skin weighted to the joints
 REST_POSES = ("as-is", "hanim", "tpose")  # as modelled, H-Anim's default position, arms out level
 ANIMATIONS = ("salute", "none")  # the built-in motions; any other value names a keyframe file
 FORMATS = ("x3d", "x3dv", "wrl", "x3dj", "json", "html")  # output encodings, by file extension
+UNITS = ("auto", "m", "dm", "cm", "mm", "in", "pnu")  # auto: the unit that makes a person's height
+UP_AXES = ("y", "z")  # the OBJ's up axis
+
+
+@dataclass
+class Options:
+    """The settings of one conversion, each defaulting to its choices' first."""
+
+    x3d_version: str = X3D_VERSIONS[0]
+    units: str = UNITS[0]
+    up: str = UP_AXES[0]
+    part_map: str | Path | None = None  # a TOML or JSON file that extends the Poser part table
+    schema: str | Path | None = None  # an X3D XSD file or folder (default: the schema cache)
+    name: str | None = None  # the humanoid's name (default: from the file name)
+    animation: str | Path | None = ANIMATIONS[0]  # or a keyframe file; None as "none"
+    skin: str = SKINS[0]
+    smooth_weights: bool = False  # with skinned, blend the weights across the seams
+    xite_url: str | None = None  # the X_ITE script an .html page loads (default: its public CDN)
+    rest_pose: str = REST_POSES[0]

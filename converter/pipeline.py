@@ -1,4 +1,9 @@
-"""The whole conversion: run the stages in order and write the result atomically."""
+"""The whole conversion: run the stages in order and write the result atomically.
+
+The stages, in order (STAGES): read (formats.obj), map (map_parts, then units.to_metres),
+joints (extract_joints), rest (rest_pose), build (build_humanoid), animate (animate),
+write (scene), validate (validate), save (the encoding from formats, written atomically).
+"""
 
 from __future__ import annotations
 
@@ -19,42 +24,33 @@ from .errors import ConversionError
 from .extract_joints import extract_joints
 from .map_parts import map_parts, part_map
 from .model import Figure, Humanoid, Motion, Skeleton
+from .options import Options
 from .rest_pose import place
+from .scene import ELEMENTS, X3D_VERSIONS, with_motion, x3d_document
 from .units import to_metres
 from .validate import Report, load_schema, schema_file, validate
-from .write_x3d import ELEMENTS, X3D_VERSIONS, with_motion, write_x3d
 
+__all__ = ["Options", "Result", "STAGES", "build", "check_writable", "convert", "write_atomically"]
 
-@dataclass
-class Options:
-    x3d_version: str = "3.3"
-    units: str = "auto"
-    up: str = "y"
-    part_map: str | Path | None = None
-    schema: str | Path | None = None
-    name: str | None = None
-    animation: str | Path | None = "salute"
-    skin: str = "segments"  # segments: a rigid mesh per segment; skinned: one skin weighted to the joints
-    smooth_weights: bool = False  # with skinned, blend the weights across the seams
-    xite_url: str | None = None  # the X_ITE script an .html page loads (default: its public CDN)
-    rest_pose: str = "as-is"  # as-is, hanim (H-Anim's default position) or tpose (arms out level)
+FILE_MODE = 0o666  # an output's permissions, less the umask, as open() gives a new file
+
+# The stages in order, with their rough share of a big conversion's time in percent (bench/perf.py)
+STAGES = {"read": 34, "map": 3, "joints": 15, "rest": 2, "build": 6, "animate": 6, "write": 20, "validate": 6, "save": 10}
 
 
 @dataclass
 class Result:
+    """What a conversion made; report and schema are None until convert() has validated the tree."""
+
     figure: Figure
     skeleton: Skeleton
     humanoid: Humanoid
     motion: Motion | None
     tree: etree._ElementTree
-    report: Report
-    schema: Path | None
     warnings: list[str] = field(default_factory=list)
     timings: dict[str, float] = field(default_factory=dict)  # stage -> seconds
-
-
-# The stages in order, with their rough share of a big conversion's time in percent (bench/perf.py)
-STAGES = {"read": 34, "map": 3, "joints": 15, "rest": 2, "build": 6, "animate": 6, "write": 20, "validate": 6, "save": 10}
+    report: Report | None = None  # the validation's, set by convert()
+    schema: Path | None = None  # the XSD validation used, if any
 
 
 class _Clock:
@@ -107,7 +103,7 @@ def convert(source: str | Path, target: str | Path | None, options: Options | No
 
 
 def build(source: str | Path, options: Options, clock: _Clock | None = None) -> Result:
-    """Every stage up to the X3D tree, without validating or writing it."""
+    """Every stage up to the X3D tree, without validating or writing it: a Result without a report."""
     clock = clock or _Clock(None)
     version = X3D_VERSIONS[options.x3d_version]
     read = formats.reader_for(source) or formats.READERS[".obj"]
@@ -136,7 +132,7 @@ def build(source: str | Path, options: Options, clock: _Clock | None = None) -> 
         animation = None
     # the humanoid's document does not depend on the motion: it is written (numpy formatting the
     # big arrays, mostly without the GIL) while the motion is solved (Python, holding it)
-    document = _Background(write_x3d, humanoid, None, options.x3d_version, None, {"source": Path(source).name})
+    document = _Background(x3d_document, humanoid, None, options.x3d_version, None, {"source": Path(source).name})
     clock.start("animate")
     try:
         motion = animate(humanoid, animation)
@@ -148,8 +144,7 @@ def build(source: str | Path, options: Options, clock: _Clock | None = None) -> 
     if motion is not None:
         tree = with_motion(tree, motion)
     clock.stop()
-    return Result(figure, skeleton, humanoid, motion, tree, Report(str(source)), None, warnings=warnings,
-                  timings=clock.timings)
+    return Result(figure, skeleton, humanoid, motion, tree, warnings=warnings, timings=clock.timings)
 
 
 def _encoder(target: str | Path):
@@ -187,7 +182,7 @@ def write_atomically(target: str | Path, data: bytes) -> None:
             f.write(data)
         umask = os.umask(0)
         os.umask(umask)
-        os.chmod(temporary, 0o666 & ~umask)
+        os.chmod(temporary, FILE_MODE & ~umask)
         os.replace(temporary, path)
     except BaseException as e:
         if os.path.exists(temporary):

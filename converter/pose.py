@@ -55,5 +55,5 @@ def pose_file(source: str | Path, target: str | Path, angles_path: str | Path, u
     posed = pose_mesh(figure, skeleton, joint_rotations(figure, body, angles, str(angles_path)))
     posed = dataclasses.replace(posed, vertices=from_y_up(posed.vertices, up),
                                 normals=None if posed.normals is None else from_y_up(posed.normals, up))
-    write_atomically(target, obj.encode(posed))
+    write_atomically(target, obj.mesh_bytes(posed))
     return figure

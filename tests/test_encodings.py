@@ -25,7 +25,7 @@ from converter import tables
 from converter.errors import ConversionError
 from converter.formats import ENCODERS, html_page, wrl, x3dj, x3dv
 from converter.pipeline import Options, convert
-from converter.write_x3d import ELEMENTS
+from converter.scene import ELEMENTS
 from converter.x3d_fields import number_bytes
 from test_browser import HERE, MIN_COVERAGE, SCREENS, castle, coverage, require_browsers, xite_problems
 

@@ -11,7 +11,7 @@ from conftest import require_shared
 from converter.errors import ConversionError
 from converter.pipeline import convert
 from converter.validate import check_hanim, check_schema, document_elements, load_schema, parse_document, validate_file
-from converter.write_x3d import ELEMENTS
+from converter.scene import ELEMENTS
 
 
 @pytest.fixture(scope="module")

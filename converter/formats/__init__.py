@@ -1,9 +1,10 @@
 """File formats, one module each, and the registry that picks one by file name.
 
 Readers turn a path into a Mesh; encoders turn the X3D scene tree (the XML
-encoding, as write_x3d makes it) into bytes: ``encode(tree, **settings)``, where
-settings are the output options some encoders take (``xite_url``), ignored by the
-rest.  Adding a format means adding its module and one line here.
+encoding, as scene.x3d_document makes it) into bytes: ``encode(tree, **settings)``,
+where settings are the output options some encoders take (``xite_url``), ignored by
+the rest.  Adding a format means adding its module and one line here.  The encodings'
+names are options.FORMATS.
 """
 
 from __future__ import annotations

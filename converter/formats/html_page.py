@@ -14,7 +14,7 @@ import html
 
 from lxml import etree
 
-from . import typed
+from . import _typed as typed
 
 XITE_URL = "https://cdn.jsdelivr.net/npm/x_ite@15.0.1/dist/x_ite.min.js"
 # X3D elements that HTML knows as void elements: HTML reads them without an end tag, and an end tag is an error

@@ -1,4 +1,4 @@
-"""Wavefront OBJ: read a polygon mesh with its groups.
+"""Wavefront OBJ: read a polygon mesh with its groups (read, parse); write one (mesh_bytes, write_mesh).
 
 The reader works on the whole file as one byte array.  Lines are classified
 by their keyword with numpy; the number fields of all lines of one kind are
@@ -40,6 +40,7 @@ _INDEX_NAMES = {V: "vertex", VT: "texture coordinate", VN: "normal"}
 # Beyond this many runs of same-kind lines, gather with a byte mask instead of slices.
 _MAX_RUNS = 4096
 _BLOCK = 1 << 22  # bytes scanned at a time
+WRITTEN_DECIMALS = 6  # digits after the point of the numbers mesh_bytes writes
 
 
 def read(path: str | Path) -> Mesh:
@@ -508,15 +509,15 @@ def _face_groups(face_lines: np.ndarray, statement_lines: np.ndarray, statement_
     return np.where(position < 0, -1, statement_group[np.maximum(position, 0)])
 
 
-def encode(mesh: Mesh) -> bytes:
+def mesh_bytes(mesh: Mesh) -> bytes:
     """The mesh as OBJ text: vertices, texture coordinates and normals, then each group's faces."""
     from ..x3d_fields import number_bytes, table_bytes
 
-    parts = [b"# written by poser2hanim\n", table_bytes(mesh.vertices, 6, b"v ")]
+    parts = [b"# written by poser2hanim\n", table_bytes(mesh.vertices, WRITTEN_DECIMALS, b"v ")]
     if mesh.texcoords is not None:
-        parts.append(table_bytes(mesh.texcoords, 6, b"vt "))
+        parts.append(table_bytes(mesh.texcoords, WRITTEN_DECIMALS, b"vt "))
     if mesh.normals is not None:
-        parts.append(table_bytes(mesh.normals, 6, b"vn "))
+        parts.append(table_bytes(mesh.normals, WRITTEN_DECIMALS, b"vn "))
     numbers, separators = _corner_tokens(mesh)
     faces = number_bytes(numbers, 0, separators).replace(b"\x01", b"//") + b"\n"
     ends = np.flatnonzero(np.frombuffer(faces, np.uint8) == _NEWLINE) + 1
@@ -550,5 +551,6 @@ def _corner_tokens(mesh: Mesh) -> tuple[np.ndarray, np.ndarray]:
     return numbers, separators
 
 
-def write(mesh: Mesh, path: str | Path) -> None:
-    Path(path).write_bytes(encode(mesh))
+def write_mesh(mesh: Mesh, path: str | Path) -> None:
+    """Write the mesh to path as OBJ text (mesh_bytes)."""
+    Path(path).write_bytes(mesh_bytes(mesh))

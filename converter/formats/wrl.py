@@ -14,8 +14,9 @@ from lxml import etree
 
 from .. import tables
 from ..errors import ConversionError
-from . import classic, typed
-from .typed import Field
+from . import _classic as classic
+from . import _typed as typed
+from ._typed import Field
 
 HANIM_VERSION = "1.1"  # what an H-Anim 1.1 Humanoid's version field says
 RENAMED = ("HAnimJoint", "HAnimSite")  # the node types whose names H-Anim 1.1 spells differently

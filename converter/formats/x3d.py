@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from lxml import etree
 
-from ..write_x3d import doctype
+from ..scene import doctype
 
 
 def encode(tree: etree._ElementTree, **settings) -> bytes:

@@ -17,8 +17,8 @@ import re
 from lxml import etree
 
 from ..errors import ConversionError
-from . import typed
-from .typed import Field
+from . import _typed as typed
+from ._typed import Field
 
 _SEPARATORS = str.maketrans({" ": ",", "\t": ",", "\n": ",", "\r": ","})
 # X3D writes numbers as C does; these are the forms JSON spells differently: +1, .5, 1., 007

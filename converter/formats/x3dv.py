@@ -9,7 +9,8 @@ from __future__ import annotations
 from lxml import etree
 
 from ..errors import ConversionError
-from . import classic, typed
+from . import _classic as classic
+from . import _typed as typed
 
 HEAD_STATEMENTS = ("component", "unit", "meta")
 

@@ -13,8 +13,8 @@ import re
 from lxml import etree
 
 from ..errors import ConversionError
-from . import typed
-from .typed import Field
+from . import _typed as typed
+from ._typed import Field
 
 INDENT = "  "
 # ISO/IEC 14772-1 5.3: a name starts with no digit, sign or point, and holds no quote, comma, point or bracket

@@ -1,7 +1,5 @@
-"""Stage 7: the X3D scene graph of a humanoid and its motion, as an lxml tree.
-
-The tree is the XML encoding (ISO/IEC 19776-1); the writers in formats/
-serialise it as XML or re-encode it.  Builders are named after the nodes
+"""The X3D scene graph of a humanoid and its motion, as an lxml tree in the XML encoding
+(ISO/IEC 19776-1), which the encoders in formats/ serialise; builders are named after the nodes
 they make and grouped by the X3D component that defines them.
 """
 
@@ -13,6 +11,7 @@ import numpy as np
 from lxml import etree
 
 from . import __version__
+from .constants import tol
 from .kinematics import axis_angle
 from .model import Geometry, Humanoid, HumanoidJoint, Motion, Segment, Site, Skin
 from .x3d_fields import (COORDINATE_DECIMALS, NORMAL_DECIMALS, TEXCOORD_DECIMALS, mf, mf_string, number_bytes,
@@ -35,12 +34,19 @@ X3D_VERSIONS = {
 }
 
 SKIN_COLOUR = "0.8 0.62 0.5"
+SPECULAR_COLOUR = "0.1 0.1 0.1"
+SHININESS = "0.1"
+SKY_COLOUR = "0.92 0.93 0.95"  # the Background, a light grey-blue
+CREASE_ANGLE = "1.2"  # radians: smooth shading across edges flatter than this, where the OBJ has no normals
 WEIGHT_DECIMALS = 6
+KEY_DECIMALS = 6  # an interpolator's keys and key values
+VIEW_MARGIN = 1.15  # a Viewpoint frames the figure's largest extent and this much more
+COMPONENT_LEVEL = "1"  # of the H-Anim component, which is all a humanoid needs
 SKELETAL_CONFIGURATION = "BASIC"  # HAnim 2.0: the skeleton is the standard's, joint centres and frames as defined there
 FIELD_OF_VIEW = 0.785398  # the X3D default, pi / 4
 _XSI = "http://www.w3.org/2001/XMLSchema-instance"
 
-# Every element write_x3d makes; validation compiles only these declarations of the XSD in full
+# Every element x3d_document makes; validation compiles only these declarations of the XSD in full
 ELEMENTS = frozenset({
     "X3D", "head", "component", "meta", "Scene", "WorldInfo", "NavigationInfo", "Background", "Viewpoint",
     "HAnimHumanoid", "HAnimJoint", "HAnimSegment", "HAnimSite", "Shape", "Appearance", "Material",
@@ -49,7 +55,7 @@ ELEMENTS = frozenset({
 })
 
 
-def write_x3d(humanoid: Humanoid, motion: Motion | None = None, x3d_version: str = "3.3",
+def x3d_document(humanoid: Humanoid, motion: Motion | None = None, x3d_version: str = "3.3",
               title: str | None = None, meta: dict[str, str] | None = None) -> etree._ElementTree:
     """The X3D document of the humanoid, animated by motion when given."""
     version = X3D_VERSIONS[x3d_version]
@@ -91,7 +97,7 @@ def X3D(version: X3DVersion, title: str, meta: dict[str, str]) -> etree._Element
     root.set("version", version.x3d)
     root.set(f"{{{_XSI}}}noNamespaceSchemaLocation", f"https://www.web3d.org/specifications/x3d-{version.x3d}.xsd")
     head = etree.SubElement(root, "head")
-    etree.SubElement(head, "component", name=version.component, level="1")
+    etree.SubElement(head, "component", name=version.component, level=COMPONENT_LEVEL)
     etree.SubElement(head, "meta", name="title", content=title)
     for name, content in {"generator": f"poser2hanim {__version__}", **meta}.items():
         etree.SubElement(head, "meta", name=name, content=content)
@@ -114,7 +120,7 @@ def NavigationInfo() -> etree._Element:
 
 
 def Background() -> etree._Element:
-    return etree.Element("Background", skyColor="0.92 0.93 0.95")
+    return etree.Element("Background", skyColor=SKY_COLOUR)
 
 
 def viewpoints(bounds: np.ndarray) -> list[etree._Element]:
@@ -122,7 +128,7 @@ def viewpoints(bounds: np.ndarray) -> list[etree._Element]:
     centre = bounds.mean(axis=0)
     size = bounds[1] - bounds[0]
     # fit the taller of height and width into the field of view, with a margin
-    distance = 1.15 * max(size[1], size[0], size[2]) / 2 / np.tan(FIELD_OF_VIEW / 2)
+    distance = VIEW_MARGIN * max(size[1], size[0], size[2]) / 2 / np.tan(FIELD_OF_VIEW / 2)
     front = centre + np.array([0.0, 0.0, size[2] / 2 + distance])
     side = centre + np.array([size[0] / 2 + distance, 0.0, 0.0])
     return [
@@ -170,7 +176,7 @@ def HAnimJoint(joints: dict[str, HumanoidJoint], name: str, appearance: "_Appear
     """The joint and its subtree; with a skin, its weights on the skin and segments without meshes."""
     joint = joints[name]
     node = etree.Element("HAnimJoint", DEF=def_name(joint.name), name=joint.name, center=vec3(joint.centre))
-    if joint.rotation is not None and not np.allclose(joint.rotation, np.eye(3), atol=1e-7):
+    if joint.rotation is not None and not np.allclose(joint.rotation, np.eye(3), atol=tol.identity):
         node.set("rotation", rotation(axis_angle(joint.rotation)))
     if joint.translation is not None:
         node.set("translation", vec3(joint.translation))
@@ -233,7 +239,8 @@ class _Appearance:
             return etree.Element("Appearance", USE=self.name)
         self.defined = True
         appearance = etree.Element("Appearance", DEF=self.name)
-        etree.SubElement(appearance, "Material", diffuseColor=SKIN_COLOUR, specularColor="0.1 0.1 0.1", shininess="0.1")
+        etree.SubElement(appearance, "Material", diffuseColor=SKIN_COLOUR, specularColor=SPECULAR_COLOUR,
+                         shininess=SHININESS)
         return appearance
 
 
@@ -253,7 +260,7 @@ def IndexedFaceSet(geometry: Geometry, coordinate: etree._Element | None = None)
     if geometry.normals is not None:
         node.set("normalIndex", number_bytes(geometry.normal_index, 0))
     else:
-        node.set("creaseAngle", "1.2")
+        node.set("creaseAngle", CREASE_ANGLE)
     if geometry.texcoords is not None:
         node.set("texCoordIndex", number_bytes(geometry.texcoord_index, 0))
     if coordinate is None:
@@ -287,4 +294,5 @@ def TimeSensor(name: str, cycle_interval: float, loop: bool) -> etree._Element:
 
 
 def OrientationInterpolator(name: str, key: np.ndarray, key_value: np.ndarray) -> etree._Element:
-    return etree.Element("OrientationInterpolator", DEF=name, key=mf(key, 6), keyValue=mf(key_value, 6))
+    return etree.Element("OrientationInterpolator", DEF=name, key=mf(key, KEY_DECIMALS),
+                         keyValue=mf(key_value, KEY_DECIMALS))
