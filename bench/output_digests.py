@@ -53,7 +53,8 @@ def figures() -> list[Path]:
 
 
 def digest(data: bytes) -> str:
-    return hashlib.sha256(data).hexdigest()[:16]
+    """A short digest of data, with the checkout's own path taken out (reports name the source)."""
+    return hashlib.sha256(data.replace(str(REPO).encode(), b"<repo>")).hexdigest()[:16]
 
 
 def run(runner: CliRunner, args: list[str]) -> tuple[int, str]:
