@@ -10,7 +10,7 @@ import click
 
 from . import __version__
 from .errors import ConversionError
-from .options import ANIMATIONS, FORMATS, REST_POSES, SKINS, UNITS, UP_AXES, X3D_VERSIONS, Options
+from .options import ANIMATIONS, FORMATS, REST_POSES, SCHEMA_URL, SKINS, UNITS, UP_AXES, X3D_VERSIONS, Options
 
 PROG = "poser2hanim"
 PROGRESS_FROM = 8 << 20  # bytes of input: smaller files convert in about a second
@@ -325,7 +325,7 @@ Examples:
   poser2hanim schema fetch
   poser2hanim schema fetch --from file:///opt/x3d-schemas/
 """)
-@click.option("--from", "base_url", metavar="URL", default="https://www.web3d.org/specifications/", show_default=True,
+@click.option("--from", "base_url", metavar="URL", default=SCHEMA_URL, show_default=True,
               help="Where x3d-3.3.xsd and x3d-4.0.xsd are, with the files they include.")
 @click.option("-v", "--verbose", is_flag=True, help="Name each file as it is downloaded.")
 @click.option("-q", "--quiet", is_flag=True, help="Print errors only.")

@@ -24,18 +24,19 @@ from lxml import etree
 
 from . import __version__
 from .errors import ConversionError
+from .options import SCHEMA_URL
 from .validate import cache_dir, schema_file
 
-DEFAULT_URL = "https://www.web3d.org/specifications/"
 SCHEMAS = ("x3d-3.3.xsd", "x3d-4.0.xsd")
 MANIFEST = "fetched.json"
 TIMEOUT = 60  # seconds without data before a download fails
 MAX_BYTES = 32 << 20  # the 4.0 schema is about 1.5 MB; far more is not a schema
+CACHE_MODE = 0o777  # the cache folder's permissions, less the umask: a folder like any other, not mkdtemp's private one
 _XS = "{http://www.w3.org/2001/XMLSchema}"
 _REFERENCES = (f"{_XS}include", f"{_XS}import", f"{_XS}redefine", f"{_XS}override")
 
 
-def fetch_schemas(base_url: str = DEFAULT_URL, destination: str | Path | None = None,
+def fetch_schemas(base_url: str = SCHEMA_URL, destination: str | Path | None = None,
                   say: Callable[[str], None] = lambda message: None) -> list[str]:
     """Download SCHEMAS and every file they reference from base_url into destination (default:
     the cache), check that lxml compiles each schema, then put the set in place.  The file names."""
@@ -55,7 +56,7 @@ def fetch_schemas(base_url: str = DEFAULT_URL, destination: str | Path | None = 
         (staging / MANIFEST).write_text(json.dumps(manifest, indent=2) + "\n")
         umask = os.umask(0)
         os.umask(umask)
-        staging.chmod(0o777 & ~umask)  # a cache folder like any other, not mkdtemp's private one
+        staging.chmod(CACHE_MODE & ~umask)
         _swap_in(staging, destination)
     finally:
         shutil.rmtree(staging, ignore_errors=True)

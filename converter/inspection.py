@@ -23,6 +23,8 @@ from .pipeline import build
 from .units import height_text
 from .scene import X3D_VERSIONS
 
+HEIGHT_DECIMALS = 9  # of the height in the OBJ's units: the unit's scale, without float noise
+
 
 def inspect_figure(source: str | Path, options: Options | None = None) -> dict:
     """The figure's facts as plain data (see the module doc); raises ConversionError as convert does."""
@@ -40,7 +42,7 @@ def inspect_figure(source: str | Path, options: Options | None = None) -> dict:
             "name": units.name,
             "detected": units.detected,
             "metres_per_unit": units.metres_per_unit,
-            "height_in_units": round(units.height_in_units, 9),
+            "height_in_units": round(units.height_in_units, HEIGHT_DECIMALS),
         },
         "height": figure.height,
         "hanim_version": humanoid.version,
@@ -123,8 +125,8 @@ def format_text(facts: dict) -> str:
         f"{seams['apart']} apart" + (" (welded)" if facts["welded"] else ""),
         "parts:",
     ]
-    width = max((len(p["part"]) for p in facts["parts"]), default=4)
-    joint_width = max((len(p["joint"]) for p in facts["parts"]), default=5)
+    width = max((len(p["part"]) for p in facts["parts"]), default=len("part"))
+    joint_width = max((len(p["joint"]) for p in facts["parts"]), default=len("joint"))
     for part in facts["parts"]:
         lines.append(f"  {part['part']:<{width}}  -> {part['joint']:<{joint_width}}  {_seam_text(part['seam'])}")
     lines.append("unknown groups: " + ("none" if not facts["unknown_groups"] else ""))

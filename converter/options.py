@@ -17,6 +17,7 @@ ANIMATIONS = ("salute", "none")  # the built-in motions; any other value names a
 FORMATS = ("x3d", "x3dv", "wrl", "x3dj", "json", "html")  # output encodings, by file extension
 UNITS = ("auto", "m", "dm", "cm", "mm", "in", "pnu")  # auto: the unit that makes a person's height
 UP_AXES = ("y", "z")  # the OBJ's up axis
+SCHEMA_URL = "https://www.web3d.org/specifications/"  # where `schema fetch` finds the official X3D schemas
 
 
 @dataclass

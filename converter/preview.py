@@ -1,9 +1,9 @@
 """A picture to check a conversion by eye: the figure's silhouette from the front and from its
-right side, with the extracted skeleton over it (joints as dots, bones as lines).
+right side, with the extracted skeleton over it (joints as dots, bones as lines); it needs
+matplotlib, an optional extra.
 
 The silhouette is every face of the figure, fan-triangulated with numpy and filled in one
-PolyCollection per view, so drawing costs no Python work per vertex or face.  matplotlib is
-an optional extra: a converter on a render farm should not need a plotting library.
+PolyCollection per view, so drawing costs no Python work per vertex or face.
 """
 
 from __future__ import annotations
@@ -20,6 +20,12 @@ from .pipeline import Result, write_atomically
 PREVIEW_SIZE = (1200, 900)  # pixels: two views of a standing figure side by side
 INSTALL_HINT = "pip install 'poser2hanim[preview]'"
 LOW_CONFIDENCE = 0.5  # joints below this are drawn in another colour, as -v lists them
+DPI = 100  # dots per inch of the matplotlib figure: PREVIEW_SIZE / DPI inches
+MARGIN = 0.04  # room around the figure in each view, as a share of its height
+SILHOUETTE_GREY = "0.78"  # matplotlib's grey level of the filled faces
+BONE_COLOUR, BONE_WIDTH = "#1f4e9c", 1.6  # points wide
+JOINT_COLOUR, JOINT_SIZE = "#d62728", 22  # a trusted joint's dot; size in points squared
+DOUBTFUL_COLOUR, DOUBTFUL_SIZE, DOUBTFUL_EDGE = "#ff9f1c", 30, 0.6  # a joint below LOW_CONFIDENCE, outlined in black
 
 # Each view: (title, the output-frame axis drawn to the right, the axis drawn up).  The front
 # view looks at the figure's face (from +Z), so its left (+X) is on the right; the side view
@@ -58,21 +64,20 @@ def render_preview(result: Result, size: tuple[int, int] = PREVIEW_SIZE, title: 
     centres = np.array([j.centre for j in skeleton.joints.values()])
     trusted = np.array([j.confidence >= LOW_CONFIDENCE for j in skeleton.joints.values()])
     low, high = figure.mesh.vertices.min(axis=0), figure.mesh.vertices.max(axis=0)
-    margin = 0.04 * (high[1] - low[1])
+    margin = MARGIN * (high[1] - low[1])
 
-    dpi = 100
-    canvas = Canvas(figsize=(size[0] / dpi, size[1] / dpi), dpi=dpi, facecolor="white")
+    canvas = Canvas(figsize=(size[0] / DPI, size[1] / DPI), dpi=DPI, facecolor="white")
     FigureCanvasAgg(canvas)
     # each view as wide as the figure is along its axis, so that both show it at one scale
     widths = [high[across] - low[across] + 2 * margin for _, across, _ in VIEWS]
     for axes, (name, across, up) in zip(canvas.subplots(1, 2, gridspec_kw={"width_ratios": widths}), VIEWS):
         axis = [across, up]
-        axes.add_collection(PolyCollection(shell[:, :, axis], facecolors="0.78", edgecolors="none",
+        axes.add_collection(PolyCollection(shell[:, :, axis], facecolors=SILHOUETTE_GREY, edgecolors="none",
                                            antialiased=False, zorder=1))
-        axes.add_collection(LineCollection(lines[:, :, axis], colors="#1f4e9c", linewidths=1.6, zorder=2))
-        axes.scatter(centres[trusted][:, across], centres[trusted][:, up], s=22, c="#d62728", zorder=3)
-        axes.scatter(centres[~trusted][:, across], centres[~trusted][:, up], s=30, c="#ff9f1c",
-                     edgecolors="black", linewidths=0.6, zorder=3)
+        axes.add_collection(LineCollection(lines[:, :, axis], colors=BONE_COLOUR, linewidths=BONE_WIDTH, zorder=2))
+        axes.scatter(centres[trusted][:, across], centres[trusted][:, up], s=JOINT_SIZE, c=JOINT_COLOUR, zorder=3)
+        axes.scatter(centres[~trusted][:, across], centres[~trusted][:, up], s=DOUBTFUL_SIZE, c=DOUBTFUL_COLOUR,
+                     edgecolors="black", linewidths=DOUBTFUL_EDGE, zorder=3)
         axes.set_xlim(low[across] - margin, high[across] + margin)
         axes.set_ylim(low[up] - margin, high[up] + margin)
         axes.set_aspect("equal")
@@ -81,11 +86,12 @@ def render_preview(result: Result, size: tuple[int, int] = PREVIEW_SIZE, title: 
     if title:
         canvas.suptitle(title)
     data = io.BytesIO()
-    canvas.savefig(data, format="png", dpi=dpi, facecolor="white")
+    canvas.savefig(data, format="png", dpi=DPI, facecolor="white")
     return data.getvalue()
 
 
 def write_preview(path: str | Path, result: Result, size: tuple[int, int] = PREVIEW_SIZE, title: str = "") -> None:
+    """Write render_preview's PNG to path (a .png name), atomically."""
     if not str(path).lower().endswith(".png"):
         raise ConversionError("a preview file name must end in .png", str(path))
     write_atomically(path, render_preview(result, size, title))

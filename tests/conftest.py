@@ -1,13 +1,17 @@
-"""Shared fixtures: the reference material in ../shared, and the official X3D schemas.
+"""Shared fixtures: the reference material in ../shared, and the official X3D schemas; and the
+markers slow, browser and shared, given here by the tests' names and fixtures (pyproject.toml).
 
-Tests that need ../shared skip when it is absent (a user's fresh clone), and
-fail instead under CI=true, so CI can never skip them silently.
+Tests that need ../shared skip when it is absent (a user's fresh clone), all with one reason
+summed up in one line, and fail instead under CI=true, so CI can never skip them silently.
 """
 
 from __future__ import annotations
 
+import functools
+import inspect
 import json
 import os
+import re
 from pathlib import Path
 
 import numpy as np
@@ -16,14 +20,24 @@ import pytest
 REPO = Path(__file__).resolve().parents[1]
 SHARED = Path(os.environ.get("POSER2HANIM_SHARED", REPO.parent / "shared"))
 SAMPLES = REPO / "samples"
+SHARED_ABSENT = f"{SHARED} is absent: the shared reference material (real figures, X3D schemas) sits beside the checkout"
+
+# Tests of other modules that take over 5 s here (pytest --durations): `-m "not slow"` leaves them out
+SLOW = (
+    "test_synthetic.py::",
+)
+BROWSER_FIXTURES = {"browsers", "browsers_present"}  # test_browser.py's: Castle Game Engine, X_ITE in Chromium
+SHARED_FIXTURES = {"xsd33", "schema_dir"}
+USES_SHARED = re.compile(r"require_shared|shared_figure|shared_models|korean_models|\bSHARED\b|[\"']shared[\"']")
 
 
 def require_shared(*parts: str) -> Path:
+    """The path in ../shared; a skip when ../shared is absent, a failure under CI=true."""
     path = SHARED.joinpath(*parts)
     if not path.exists():
         if os.environ.get("CI") == "true":
             pytest.fail(f"{path} is missing, and CI=true: the shared reference material must be present")
-        pytest.skip(f"{path} is absent (the shared reference material sits beside the checkout)")
+        pytest.skip(SHARED_ABSENT if not SHARED.exists() else f"{path} is absent from the shared reference material")
     return path
 
 
@@ -88,3 +102,53 @@ def joint_errors(figure: Figure, skeleton) -> dict[str, float]:
         part: float(np.linalg.norm(skeleton.joints[part].centre - centre) / figure.height * 100)
         for part, centre in figure.scored_joints().items()
     }
+
+
+def pytest_collection_modifyitems(config, items):
+    """Mark browser tests (their fixtures), tests of ../shared (fixtures, parameters, source) and SLOW."""
+    for item in items:
+        names = set(item.fixturenames)
+        if names & BROWSER_FIXTURES:
+            item.add_marker(pytest.mark.browser)
+        if names & SHARED_FIXTURES or _mentions_shared(item):
+            item.add_marker(pytest.mark.shared)
+        if any(item.nodeid.split("/")[-1].startswith(slow) for slow in SLOW):
+            item.add_marker(pytest.mark.slow)
+
+
+def _mentions_shared(item) -> bool:
+    params = getattr(item, "callspec", None)
+    if params is not None and any(value == "shared" or (isinstance(value, str) and value.startswith("<no shared"))
+                                  or value in _shared_names() for value in params.params.values()
+                                  if isinstance(value, str)):
+        return True
+    functions = [getattr(item, "function", None)]
+    functions += [d.func for defs in item._fixtureinfo.name2fixturedefs.values() for d in defs]
+    return any(USES_SHARED.search(_source(f)) for f in functions if f is not None)
+
+
+@functools.lru_cache(maxsize=1)
+def _shared_names() -> frozenset[str]:
+    return frozenset(shared_models())
+
+
+def _source(function) -> str:
+    try:
+        return inspect.getsource(function)
+    except (OSError, TypeError):
+        return ""
+
+
+@pytest.hookimpl(wrapper=True, tryfirst=True)
+def pytest_terminal_summary(terminalreporter):
+    """-ra's skips for an absent ../shared as one line: how many, and why."""
+    skipped = terminalreporter.stats.get("skipped", [])
+    absent = [r for r in skipped if isinstance(r.longrepr, tuple) and r.longrepr[2].endswith(SHARED_ABSENT)]
+    terminalreporter.stats["skipped"] = [r for r in skipped if r not in absent]
+    try:
+        return (yield)
+    finally:
+        terminalreporter.stats["skipped"] = skipped
+        if absent:
+            terminalreporter.write_line(f"SKIPPED {len(absent)} tests: {SHARED_ABSENT} "
+                                        "(set POSER2HANIM_SHARED to its folder; CI=true fails instead)")

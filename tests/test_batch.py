@@ -1,4 +1,6 @@
-"""poser2hanim batch: many files in parallel processes, past the bad ones, with a summary."""
+"""poser2hanim batch: many files in parallel processes, past the bad ones, with a summary.
+
+In this process (cli_run.invoke), but for the installed command with its worker processes."""
 
 from __future__ import annotations
 
@@ -10,7 +12,7 @@ import subprocess
 import pytest
 from lxml import etree
 
-from cli_run import COMMAND, clean_env, error_lines, run
+from cli_run import COMMAND, clean_env, error_lines, invoke
 from conftest import SAMPLES
 
 GOOD = ("simple", "welded", "unwelded")
@@ -57,8 +59,7 @@ def test_one_bad_file_among_good_ones(tmp_path, library, xsd33):
 def test_all_good_exits_0_and_one_job_runs_in_the_command(tmp_path, library):
     (library / "broken.obj").unlink()
     out = tmp_path / "out"
-    done = run("batch", library, "-o", out, "-j", "1", "-v", "--format", "x3dv",
-               env=clean_env(POSER2HANIM_THREADS="3"))
+    done = invoke("batch", library, "-o", out, "-j", "1", "-v", "--format", "x3dv", env={"POSER2HANIM_THREADS": "3"})
     assert done.returncode == 0, done.stderr
     assert sorted(p.name for p in out.iterdir()) == [f"{n}.x3dv" for n in sorted(GOOD)]
     assert (out / "simple.x3dv").read_text().startswith("#X3D V3.3")
@@ -67,7 +68,7 @@ def test_all_good_exits_0_and_one_job_runs_in_the_command(tmp_path, library):
 
 
 def test_quiet_prints_only_the_failures_and_their_count(tmp_path, library):
-    done = run("batch", *sorted(library.glob("*.obj")), "-o", tmp_path / "out", "-q")
+    done = invoke("batch", *sorted(library.glob("*.obj")), "-o", tmp_path / "out", "-q")
     assert done.returncode == 1
     assert done.stderr.splitlines() == [
         f"poser2hanim: error: {library / 'broken.obj'}:5: vertex index 7 is out of range: 3 defined before this line",
@@ -81,7 +82,7 @@ def test_two_inputs_with_one_stem_do_not_overwrite_each_other(tmp_path):
         path.parent.mkdir()
         shutil.copy(SAMPLES / f"{sample}.obj", path)
     out = tmp_path / "out"
-    done = run("batch", first, second, "-o", out)
+    done = invoke("batch", first, second, "-o", out)
     assert done.returncode == 1
     assert error_lines(done.stderr) == [
         f"poser2hanim: error: {second}: its output {out / 'body.x3d'} is also that of {first}; "
@@ -96,7 +97,7 @@ def test_output_names_drop_the_input_extensions(tmp_path):
 
     source = tmp_path / "Figure.obj.gz"
     source.write_bytes(gzip.compress((SAMPLES / "simple.obj").read_bytes()))
-    done = run("batch", source, "-o", tmp_path / "new" / "folder")
+    done = invoke("batch", source, "-o", tmp_path / "new" / "folder")
     assert done.returncode == 0, done.stderr
     assert [p.name for p in (tmp_path / "new" / "folder").iterdir()] == ["Figure.x3d"]
 
@@ -114,7 +115,7 @@ def test_options_are_shared_with_convert():
 
 def test_batch_takes_conversion_options(tmp_path):
     out = tmp_path / "out"
-    done = run("batch", SAMPLES / "simple.obj", "-o", out, "--x3d-version", "4.0", "--animation", "none")
+    done = invoke("batch", SAMPLES / "simple.obj", "-o", out, "--x3d-version", "4.0", "--animation", "none")
     assert done.returncode == 0, done.stderr
     root = etree.parse(str(out / "simple.x3d")).getroot()
     assert root.get("version") == "4.0" and next(root.iter("HAnimHumanoid")).get("version") == "2.0"
@@ -128,14 +129,14 @@ def test_batch_takes_conversion_options(tmp_path):
     ("batch", "x.obj", "-o", "out", "--report", "xml"),
 ])
 def test_usage_errors_exit_2(tmp_path, args):
-    done = run(*args, cwd=tmp_path)
+    done = invoke(*args, cwd=tmp_path)
     assert done.returncode == 2
     assert not (tmp_path / "out").exists()
 
 
 def test_an_output_folder_that_is_a_file(tmp_path):
     (tmp_path / "out").write_text("")
-    done = run("batch", SAMPLES / "simple.obj", "-o", tmp_path / "out")
+    done = invoke("batch", SAMPLES / "simple.obj", "-o", tmp_path / "out")
     assert done.returncode == 2 and "is a file" in done.stderr
 
 

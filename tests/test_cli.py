@@ -1,4 +1,6 @@
-"""The command line: exit codes, one-line errors, and output that is never partial or damaged."""
+"""The command line: exit codes, one-line errors, and output that is never partial or damaged.
+
+In this process (cli_run.invoke), but for the installed script and a terminal's progress bar."""
 
 from __future__ import annotations
 
@@ -10,15 +12,8 @@ from pathlib import Path
 
 import pytest
 
+from cli_run import COMMAND, clean_env, invoke, run
 from conftest import require_shared
-
-CLI = [sys.executable, "-m", "converter"]
-
-
-def run(*args, **kwargs) -> subprocess.CompletedProcess:
-    env = {k: v for k, v in os.environ.items() if k != "POSER2HANIM_SCHEMA_DIR"}
-    env.update(kwargs.pop("env", {}))
-    return subprocess.run([*CLI, *map(str, args)], capture_output=True, text=True, env=env, **kwargs)
 
 
 @pytest.fixture
@@ -28,7 +23,7 @@ def figure():
 
 def test_convert_writes_a_file_and_exits_0(tmp_path, figure):
     out = tmp_path / "young.x3d"
-    done = run(figure, out)
+    done = invoke(figure, out)
     assert done.returncode == 0, done.stderr
     assert out.read_bytes().startswith(b"<?xml")
     assert done.stdout == "" and done.stderr == ""
@@ -36,10 +31,10 @@ def test_convert_writes_a_file_and_exits_0(tmp_path, figure):
 
 
 def test_verbose_reports_detected_units(tmp_path):
-    done = run(require_shared("models", "makehuman", "makehuman.obj"), tmp_path / "m.x3d", "-v")
+    done = invoke(require_shared("models", "makehuman", "makehuman.obj"), tmp_path / "m.x3d", "-v")
     assert done.returncode == 0
     assert "poser2hanim: units: dm (detected), height 16.6589 dm = 1.666 m" in done.stderr.splitlines()
-    done = run(require_shared("models", "KoreanCharacter01Jin", "KoreanCharacter01Jin.obj"), tmp_path / "j.x3d", "-v")
+    done = invoke(require_shared("models", "KoreanCharacter01Jin", "KoreanCharacter01Jin.obj"), tmp_path / "j.x3d", "-v")
     assert "poser2hanim: units: m (detected), height 1.592 m" in done.stderr.splitlines()
     # Jin's doubtful joints say how far to trust them and where their centres came from: the hip
     # from the thigh's axis, moved down it to a human thigh's length (limb-proportions.tsv)
@@ -48,9 +43,9 @@ def test_verbose_reports_detected_units(tmp_path):
 
 
 def test_schema_option_and_environment(tmp_path, figure, schema_dir):
-    done = run(figure, tmp_path / "a.x3d", "-v", "--schema", schema_dir)
+    done = invoke(figure, tmp_path / "a.x3d", "-v", "--schema", schema_dir)
     assert "x3d-3.3.xsd" in done.stderr
-    done = run(figure, tmp_path / "b.x3d", "-v", env={"POSER2HANIM_SCHEMA_DIR": str(schema_dir)})
+    done = invoke(figure, tmp_path / "b.x3d", "-v", env={"POSER2HANIM_SCHEMA_DIR": str(schema_dir)})
     assert "x3d-3.3.xsd" in done.stderr
 
 
@@ -64,7 +59,7 @@ def test_bad_input_exits_1_with_one_line_and_no_output(tmp_path, content, line, 
     source = tmp_path / "bad.obj"
     source.write_bytes(content)
     out = tmp_path / "out.x3d"
-    done = run(source, out)
+    done = invoke(source, out)
     assert done.returncode == 1
     lines = done.stderr.splitlines()
     assert len(lines) == 1 and "Traceback" not in done.stderr
@@ -79,14 +74,14 @@ def test_an_existing_output_survives_a_failed_run(tmp_path):
     source.write_bytes(b"v 0 0 0\nf 1 1 1 x\n")
     out = tmp_path / "keep.x3d"
     out.write_bytes(b"precious")
-    assert run(source, out).returncode == 1
+    assert invoke(source, out).returncode == 1
     assert out.read_bytes() == b"precious"
 
 
 def test_an_existing_output_is_replaced_on_success(tmp_path, figure):
     out = tmp_path / "keep.x3d"
     out.write_bytes(b"old")
-    assert run(figure, out).returncode == 0
+    assert invoke(figure, out).returncode == 0
     assert out.read_bytes().startswith(b"<?xml")
 
 
@@ -95,7 +90,7 @@ def test_an_existing_output_is_replaced_on_success(tmp_path, figure):
     (lambda d: (d / "out.x3d").mkdir() or d / "out.x3d", "output is a directory"),
 ])
 def test_bad_output_paths(tmp_path, figure, make_target, words):
-    done = run(figure, make_target(tmp_path))
+    done = invoke(figure, make_target(tmp_path))
     assert done.returncode == 1 and words in done.stderr and len(done.stderr.splitlines()) == 1
 
 
@@ -105,54 +100,54 @@ def test_unwritable_output_folder(tmp_path, figure):
     else:
         folder = tmp_path / "ro"
         folder.mkdir(mode=0o555)
-    done = run(figure, folder / "out.x3d")
+    done = invoke(figure, folder / "out.x3d")
     assert done.returncode == 1 and len(done.stderr.splitlines()) == 1
     assert "not writable" in done.stderr or "cannot write" in done.stderr
     assert not (folder / "out.x3d").exists()
 
 
 def test_missing_input_and_directory_input(tmp_path):
-    done = run(tmp_path / "nothing.obj", tmp_path / "o.x3d")
+    done = invoke(tmp_path / "nothing.obj", tmp_path / "o.x3d")
     assert done.returncode == 1 and "no such file" in done.stderr
-    done = run(tmp_path, tmp_path / "o.x3d")
+    done = invoke(tmp_path, tmp_path / "o.x3d")
     assert done.returncode == 1 and "directory" in done.stderr
 
 
 def test_usage_errors_exit_2(tmp_path, figure):
-    assert run().returncode in (0, 2)
-    assert run(figure).returncode == 2
-    assert run(figure, tmp_path / "o.x3d", "--units", "furlong").returncode == 2
-    assert run(figure, tmp_path / "o.x3d", "--no-such-option").returncode == 2
+    assert invoke().returncode in (0, 2)
+    assert invoke(figure).returncode == 2
+    assert invoke(figure, tmp_path / "o.x3d", "--units", "furlong").returncode == 2
+    assert invoke(figure, tmp_path / "o.x3d", "--no-such-option").returncode == 2
 
 
 def test_unknown_output_extension_is_a_usage_error(tmp_path, figure):
-    done = run(figure, tmp_path / "o.xyz")
+    done = invoke(figure, tmp_path / "o.xyz")
     assert done.returncode == 2 and "the file name must end in .x3d" in done.stderr
 
 
 def test_help_and_version():
-    done = run("--help")
+    done = invoke("--help")
     assert done.returncode == 0 and "Examples:" in done.stdout
-    assert "Examples:" in run("convert", "--help").stdout
-    assert "Examples:" in run("validate", "--help").stdout
+    assert "Examples:" in invoke("convert", "--help").stdout
+    assert "Examples:" in invoke("validate", "--help").stdout
     from converter import __version__
 
-    assert __version__ in run("--version").stdout
+    assert __version__ in invoke("--version").stdout
 
 
 def test_validate_command(tmp_path, figure, schema_dir):
     good = tmp_path / "good.x3d"
-    assert run(figure, good).returncode == 0
-    done = run("validate", good, "--schema", schema_dir)
+    assert invoke(figure, good).returncode == 0
+    done = invoke("validate", good, "--schema", schema_dir)
     assert done.returncode == 0 and "valid" in done.stdout and "x3d-3.3.xsd" in done.stdout
     bad = tmp_path / "bad.x3d"
     bad.write_text(good.read_text().replace('name="l_knee"', 'name="l_kne"'))
-    done = run("validate", good, bad, "--schema", schema_dir)
+    done = invoke("validate", good, bad, "--schema", schema_dir)
     assert done.returncode == 1
     assert f"{bad}:" in done.stderr and "l_kne is not an H-Anim" in done.stderr
     garbage = tmp_path / "garbage.x3d"
     garbage.write_text("<X3D>")
-    done = run("validate", garbage)
+    done = invoke("validate", garbage)
     assert done.returncode == 1 and done.stderr.startswith("poser2hanim: error: ")
 
 
@@ -169,7 +164,7 @@ def run_in_terminal(*args) -> tuple[int, str]:
 
     pid, fd = pty.fork()
     if pid == 0:  # the child
-        os.execv(sys.executable, [*CLI, *map(str, args)])
+        os.execve(COMMAND[0], [*COMMAND, *map(str, args)], clean_env())
     output = b""
     while True:
         try:

@@ -2,14 +2,12 @@
 
 from __future__ import annotations
 
-import subprocess
-import sys
-
 import numpy as np
 import pytest
 from lxml import etree
 from scipy.spatial import cKDTree
 
+from cli_run import invoke
 from conftest import SAMPLES, require_shared
 from converter import tables
 from converter.animate import rotations_at
@@ -244,6 +242,5 @@ def test_validate_catches_broken_skin_weights(skinned, tmp_path):
 ])
 def test_option_conflicts_are_usage_errors(tmp_path, args, words):
     target = tmp_path / ("a.wrl" if "4.0" in args else "a.x3d")
-    done = subprocess.run([sys.executable, "-m", "converter", str(SAMPLES / "simple.obj"), str(target), *args],
-                          capture_output=True, text=True)
+    done = invoke(SAMPLES / "simple.obj", target, *args)
     assert done.returncode == 2 and words in done.stderr and not target.exists()

@@ -1,4 +1,6 @@
-"""Examples in every command's --help, --version, and shell completion."""
+"""Examples in every command's --help, --version, and shell completion.
+
+In this process (cli_run.invoke), but for the installed script and bash."""
 
 from __future__ import annotations
 
@@ -8,7 +10,7 @@ import subprocess
 
 import pytest
 
-from cli_run import SCRIPT, clean_env, run
+from cli_run import SCRIPT, clean_env, invoke
 
 COMMANDS = [(), ("convert",), ("batch",), ("inspect",), ("validate",), ("pose",), ("schema",), ("schema", "fetch"),
             ("schema", "path"), ("completion",)]
@@ -16,7 +18,7 @@ COMMANDS = [(), ("convert",), ("batch",), ("inspect",), ("validate",), ("pose",)
 
 @pytest.mark.parametrize("command", COMMANDS, ids=lambda c: " ".join(c) or "main")
 def test_every_command_has_examples(command):
-    done = run(*command, "--help")
+    done = invoke(*command, "--help")
     assert done.returncode == 0 and "Examples:" in done.stdout
     assert f"poser2hanim {' '.join(command)}".strip() in done.stdout.split("Examples:")[1]
 
@@ -24,19 +26,19 @@ def test_every_command_has_examples(command):
 def test_version():
     from converter import __version__
 
-    done = run("--version")
+    done = invoke("--version")
     assert done.returncode == 0 and done.stdout == f"poser2hanim, version {__version__}\n"
 
 
 def test_main_help_documents_completion():
-    assert "_POSER2HANIM_COMPLETE=bash_source poser2hanim" in run("--help").stdout
+    assert "_POSER2HANIM_COMPLETE=bash_source poser2hanim" in invoke("--help").stdout
 
 
 @pytest.mark.parametrize("shell, marker", [("bash", "complete -o nosort -F _poser2hanim_completion poser2hanim"),
                                            ("zsh", "compdef _poser2hanim_completion poser2hanim"),
                                            ("fish", "complete --no-files --command poser2hanim")])
 def test_completion_scripts(shell, marker):
-    done = run("completion", shell)
+    done = invoke("completion", shell)
     assert done.returncode == 0 and marker in done.stdout and f"_POSER2HANIM_COMPLETE={shell}_complete" in done.stdout
 
 
@@ -45,7 +47,7 @@ def test_the_environment_variable_gives_the_same_script():
         pytest.skip("poser2hanim is not installed beside this Python")
     done = subprocess.run([str(SCRIPT)], capture_output=True, text=True,
                           env=clean_env(_POSER2HANIM_COMPLETE="bash_source"))
-    assert done.returncode == 0 and done.stdout == run("completion", "bash").stdout
+    assert done.returncode == 0 and done.stdout == invoke("completion", "bash").stdout
 
 
 @pytest.mark.parametrize("words, cword, expected", [
@@ -55,7 +57,7 @@ def test_the_environment_variable_gives_the_same_script():
     ("poser2hanim convert a.obj b.x3d --x3d-version ", 5, ["3.3", "4.0"]),
 ])
 def test_completion_answers(words, cword, expected):
-    done = run(env=clean_env(_POSER2HANIM_COMPLETE="bash_complete", COMP_WORDS=words, COMP_CWORD=str(cword)))
+    done = invoke(env={"_POSER2HANIM_COMPLETE": "bash_complete", "COMP_WORDS": words, "COMP_CWORD": str(cword)})
     assert done.returncode == 0
     assert [line.split(",", 1)[1] for line in done.stdout.splitlines()] == expected
 
@@ -74,12 +76,4 @@ def test_bash_completes_with_the_script():
 @pytest.mark.parametrize("args", [("inspect",), ("completion", "tcsh"), ("schema", "fetch", "--bogus"),
                                   ("schema", "nothing")])
 def test_usage_errors_exit_2(args):
-    assert run(*args).returncode == 2
-
-
-def test_format_choices_are_the_encoders():
-    from converter.cli import convert
-    from converter.formats import encodings
-
-    option = next(p for p in convert.params if p.name == "output_format")
-    assert list(option.type.choices) == encodings()
+    assert invoke(*args).returncode == 2

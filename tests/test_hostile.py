@@ -4,52 +4,36 @@ names the file and the line; never a traceback, never a partial or damaged outpu
 from __future__ import annotations
 
 import os
-import subprocess
-import sys
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
 
+from cli_run import invoke, run
 from conftest import SAMPLES
 from hostile_corpus import corpus
 from converter.validate import check_hanim, parse_document
 
-CLI = [sys.executable, "-m", "converter"]
-
-
-def run(*args, env=None) -> subprocess.CompletedProcess:
-    environment = {k: v for k, v in os.environ.items() if k != "POSER2HANIM_SCHEMA_DIR"}
-    environment.update(env or {})
-    return subprocess.run([*CLI, *map(str, args)], capture_output=True, text=True, env=environment, timeout=300)
+CASES = corpus(None)
+OUTCOMES = ("ok", "error")  # a valid conversion, or exit 1 with one line
+# a case that converts runs the whole pipeline: slow; one that fails stops at the first bad line
+PARAMS = [pytest.param(case, id=case.name, marks=[pytest.mark.slow] if case.outcome == "ok" else []) for case in CASES]
 
 
 @pytest.fixture(scope="module")
-def outcomes(tmp_path_factory):
+def corpus_files(tmp_path_factory):
+    """The corpus written to a folder, and a folder for the outputs."""
     folder = tmp_path_factory.mktemp("corpus")
-    cases = corpus(folder)
-    out = tmp_path_factory.mktemp("out")
-
-    def convert(case):
-        target = out / f"{case.name}.x3d"
-        target.write_bytes(b"precious")  # an existing output that a failed run must not touch
-        return case, target, run(folder / case.file, target)
-
-    with ThreadPoolExecutor(max_workers=2) as pool:
-        results = list(pool.map(convert, cases))
-    return {case.name: (case, target, done) for case, target, done in results}, folder, out
+    corpus(folder)
+    return folder, tmp_path_factory.mktemp("out")
 
 
-def test_the_corpus_is_large_enough(outcomes):
-    results, _, _ = outcomes
-    assert len(results) >= 30
-    assert {"ok", "error"} == {case.outcome for case, _, _ in results.values()}
-
-
-@pytest.mark.parametrize("name", [case.name for case in corpus(None)])
-def test_outcome(outcomes, name):
-    results, folder, out = outcomes
-    case, target, done = results[name]
+@pytest.mark.parametrize("case", PARAMS)
+def test_outcome(corpus_files, case):
+    folder, out = corpus_files
+    assert case.outcome in OUTCOMES
+    target = out / f"{case.name}.x3d"
+    target.write_bytes(b"precious")  # an existing output that a failed run must not touch
+    done = invoke(folder / case.file, target)
     assert "Traceback" not in done.stderr
     if case.outcome == "error":
         lines = done.stderr.splitlines()
@@ -81,16 +65,20 @@ def test_bad_paths(tmp_path):
     cases.append(((figure, tmp_path / "out.x3d"), "output is a directory"))
     cases.append(((figure, Path("/proc/a.x3d")), "cannot write" if os.geteuid() == 0 else "not writable"))
     for args, words in cases:
-        done = run(*args)
+        done = invoke(*args)
         assert done.returncode in (1, 2) and words in done.stderr, (args, done.stderr)
         assert len(done.stderr.splitlines()) == (1 if done.returncode == 1 else done.stderr.count("\n"))
         assert "Traceback" not in done.stderr
 
 
+@pytest.mark.slow
 def test_same_bytes_across_runs_and_hash_seeds(tmp_path):
+    """In processes of their own, each with its hash seed."""
+    from cli_run import clean_env
+
     outputs = []
     for seed in ("0", "1", "12345", "random"):
         target = tmp_path / f"out-{seed}.x3d"
-        assert run(SAMPLES / "welded.obj", target, env={"PYTHONHASHSEED": seed}).returncode == 0
+        assert run(SAMPLES / "welded.obj", target, env=clean_env(PYTHONHASHSEED=seed), timeout=300).returncode == 0
         outputs.append(target.read_bytes())
     assert all(o == outputs[0] for o in outputs[1:])

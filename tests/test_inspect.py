@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from cli_run import error_lines, run
+from cli_run import error_lines, invoke
 from conftest import SAMPLES, require_shared
 
 KEYS = {"source", "units", "height", "hanim_version", "loa", "joints", "parts", "unknown_groups", "seams", "welded",
@@ -16,7 +16,7 @@ SEAM_KEYS = {"parent", "shared_vertices", "coincident_vertices", "welded"}
 
 
 def inspect_json(*args, **kwargs) -> dict:
-    done = run("inspect", *args, "--json", **kwargs)
+    done = invoke("inspect", *args, "--json", **kwargs)
     assert done.returncode == 0, done.stderr
     assert done.stderr == ""
     return json.loads(done.stdout)
@@ -81,12 +81,12 @@ def test_unknown_groups_and_warnings(tmp_path):
     parts = {p["part"]: p for p in facts["parts"]}
     assert "lToe" not in parts and parts["lFoot"]["groups"] == ["lFoot", "lToeRing"]
     assert any("unknown group 'lToeRing'" in w for w in facts["warnings"])
-    text_output = run("inspect", source).stdout
+    text_output = invoke("inspect", source).stdout
     assert f"'lToeRing' (line {line}, {group['faces']} faces) joins lFoot" in text_output
 
 
 def test_human_readable_output():
-    done = run("inspect", require_shared("models", "makehuman", "makehuman.obj"))
+    done = invoke("inspect", require_shared("models", "makehuman", "makehuman.obj"))
     assert done.returncode == 0 and done.stderr == ""
     lines = done.stdout.splitlines()
     assert lines[0].endswith(": 52 parts, 53 joints, H-Anim 1.0, LOA 1")
@@ -97,7 +97,7 @@ def test_human_readable_output():
 
 
 def test_height_in_metres_is_said_once():
-    done = run("inspect", require_shared("models", "KoreanCharacter01Jin", "KoreanCharacter01Jin.obj"))
+    done = invoke("inspect", require_shared("models", "KoreanCharacter01Jin", "KoreanCharacter01Jin.obj"))
     assert "units: m (detected), height 1.592 m" in done.stdout.splitlines()
 
 
@@ -115,7 +115,7 @@ def test_standard_input():
 def test_bad_input_is_one_line_and_exit_1(tmp_path):
     source = tmp_path / "bad.obj"
     source.write_text("v 0 0 0\nv 1 0 0\ng hip\nf 1 2 3\n")
-    done = run("inspect", source, "--json")
+    done = invoke("inspect", source, "--json")
     assert done.returncode == 1 and done.stdout == "" and "Traceback" not in done.stderr
     assert error_lines(done.stderr) == done.stderr.splitlines()
     assert done.stderr.startswith(f"poser2hanim: error: {source}:4: ")

@@ -25,6 +25,7 @@ def make():
     return found
 
 
+@pytest.mark.slow
 def test_make_j2_converts_every_sample(tmp_path, make, schema_dir):
     from converter.validate import validate_file
 

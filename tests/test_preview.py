@@ -10,7 +10,7 @@ import sys
 import numpy as np
 import pytest
 
-from cli_run import clean_env, run
+from cli_run import clean_env, invoke
 from conftest import SAMPLES, require_shared
 
 # Run the command with matplotlib made impossible to import, as on a machine without it
@@ -44,7 +44,7 @@ def test_preview_shows_both_views(tmp_path):
 
     source = require_shared("models", "KoreanCharacter04Young", "KoreanCharacter04Young.obj")
     picture = tmp_path / "young.png"
-    done = run(source, tmp_path / "young.x3d", "--preview", picture)
+    done = invoke(source, tmp_path / "young.x3d", "--preview", picture)
     assert done.returncode == 0 and done.stderr == "", done.stderr
     assert (tmp_path / "young.x3d").is_file()
     assert png_size(picture) == PREVIEW_SIZE == (1200, 900)
@@ -93,12 +93,12 @@ def test_without_matplotlib_everything_else_works(tmp_path):
 
 def test_batch_previews_beside_the_outputs(tmp_path):
     pytest.importorskip("matplotlib")
-    done = run("batch", SAMPLES / "posed.obj", "-o", tmp_path, "--preview", "--report", "csv")
+    done = invoke("batch", SAMPLES / "posed.obj", "-o", tmp_path, "--preview", "--report", "csv")
     assert done.returncode == 0, done.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["posed.joints.csv", "posed.png", "posed.x3d"]
     assert png_size(tmp_path / "posed.png") == (1200, 900)
 
 
 def test_a_preview_must_be_a_png(tmp_path):
-    done = run(SAMPLES / "simple.obj", tmp_path / "a.x3d", "--preview", tmp_path / "a.jpg")
+    done = invoke(SAMPLES / "simple.obj", tmp_path / "a.x3d", "--preview", tmp_path / "a.jpg")
     assert done.returncode == 2 and "must end in .png" in done.stderr

@@ -8,6 +8,7 @@ ConversionError. Nothing else, ever.
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
@@ -83,6 +84,7 @@ def test_reader_gives_a_consistent_mesh_or_names_a_line(data):
     assert len(mesh.face_group) == mesh.face_count and mesh.face_group.max(initial=0) < max(1, len(mesh.group_names))
 
 
+@pytest.mark.slow
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 @given(mutations())
 def test_conversion_gives_a_valid_humanoid_or_a_clean_error(tmp_path_factory, data):

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from lxml import etree
 
-from cli_run import run
+from cli_run import invoke
 from conftest import SAMPLES, require_shared
 
 
@@ -24,7 +24,7 @@ def young():
 def test_json_report_is_the_skeleton(tmp_path, young):
     source, result = young
     out, report = tmp_path / "young.x3d", tmp_path / "joints.json"
-    done = run(source, out, "--report", report)
+    done = invoke(source, out, "--report", report)
     assert done.returncode == 0 and done.stderr == "", done.stderr
     document = json.loads(report.read_text())
     assert set(document) == {"source", "output", "frame", "height", "joints"}
@@ -54,7 +54,7 @@ def test_centres_are_in_the_outputs_frame(tmp_path, young):
     """The report's centres are the HAnimJoint centers the X3D file holds (metres, facing +Z)."""
     source, _ = young
     out, report = tmp_path / "young.x3d", tmp_path / "joints.csv"
-    assert run(source, out, "--report", report).returncode == 0
+    assert invoke(source, out, "--report", report).returncode == 0
     centres = {j.get("name"): np.array(j.get("center").split(), dtype=float)
                for j in etree.parse(str(out)).getroot().iter("HAnimJoint") if j.get("USE") is None}
     with open(report, newline="") as f:
@@ -80,12 +80,12 @@ def test_csv_numbers_read_back_exactly(young, tmp_path):
 
 
 def test_a_bad_report_name_is_a_usage_error(tmp_path):
-    done = run(SAMPLES / "simple.obj", tmp_path / "a.x3d", "--report", tmp_path / "r.txt")
+    done = invoke(SAMPLES / "simple.obj", tmp_path / "a.x3d", "--report", tmp_path / "r.txt")
     assert done.returncode == 2 and "must end in .json or .csv" in done.stderr
     assert not (tmp_path / "a.x3d").exists()
 
 
 def test_an_unwritable_report_fails_before_any_work(tmp_path):
-    done = run(SAMPLES / "simple.obj", tmp_path / "a.x3d", "--report", tmp_path / "no" / "r.json")
+    done = invoke(SAMPLES / "simple.obj", tmp_path / "a.x3d", "--report", tmp_path / "no" / "r.json")
     assert done.returncode == 1 and "output folder does not exist" in done.stderr
     assert len(done.stderr.splitlines()) == 1 and not (tmp_path / "a.x3d").exists()

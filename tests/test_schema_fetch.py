@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from cli_run import clean_env, error_lines, run
+from cli_run import error_lines, invoke
 from conftest import SAMPLES, require_shared
 
 NAMES = ["x3d-3.3-Web3dExtensionsPrivate.xsd", "x3d-3.3-Web3dExtensionsPublic.xsd", "x3d-3.3.xsd",
@@ -55,9 +55,9 @@ def server():
 
 @pytest.fixture
 def cache(tmp_path):
-    """XDG_CACHE_HOME in a temporary folder: returns (environment, the schema cache folder)."""
+    """XDG_CACHE_HOME in a temporary folder: returns (the environment it adds, the schema cache folder)."""
     home = tmp_path / "xdg"
-    return clean_env(XDG_CACHE_HOME=str(home)), home / "poser2hanim" / "schemas"
+    return {"XDG_CACHE_HOME": str(home)}, home / "poser2hanim" / "schemas"
 
 
 def left_in(folder: Path) -> list[str]:
@@ -66,32 +66,32 @@ def left_in(folder: Path) -> list[str]:
 
 def test_fetch_then_conversion_and_validate_use_the_cache(tmp_path, server, cache):
     env, folder = cache
-    done = run("schema", "path", env=env)
+    done = invoke("schema", "path", env=env)
     assert done.returncode == 0 and done.stdout.splitlines()[:3] == [
         str(folder), "x3d-3.3.xsd: missing; validation uses no X3D schema",
         "x3d-4.0.xsd: missing; validation uses no X3D schema"]
-    done = run("schema", "fetch", "--from", server.url, env=env)
+    done = invoke("schema", "fetch", "--from", server.url, env=env)
     assert done.returncode == 0, done.stderr
     assert done.stderr == f"poser2hanim: 6 files in {folder}\n"
     assert sorted(p.name for p in folder.iterdir()) == sorted(NAMES + ["fetched.json"])
     for name in NAMES:
         assert (folder / name).read_bytes() == (require_shared("schemas", "x3d") / name).read_bytes()
     assert left_in(folder.parent) == sorted(NAMES + ["fetched.json", "schemas"]), "no temporary folder left"
-    done = run("schema", "path", env=env)
+    done = invoke("schema", "path", env=env)
     assert done.stdout.splitlines()[1] == f"x3d-3.3.xsd: present; validation uses {folder / 'x3d-3.3.xsd'}"
     assert f"from {server.url}" in done.stdout
     out = tmp_path / "simple.x3d"
-    done = run(SAMPLES / "simple.obj", out, "-v", env=env)
+    done = invoke(SAMPLES / "simple.obj", out, "-v", env=env)
     assert done.returncode == 0 and "checked: H-Anim rules, x3d-3.3.xsd" in done.stderr
-    done = run("validate", out, env=env)
+    done = invoke("validate", out, env=env)
     assert done.returncode == 0 and "X3D schema x3d-3.3.xsd" in done.stdout
-    done = run(SAMPLES / "simple.obj", tmp_path / "four.x3d", "--x3d-version", "4.0", "-v", env=env)
+    done = invoke(SAMPLES / "simple.obj", tmp_path / "four.x3d", "--x3d-version", "4.0", "-v", env=env)
     assert done.returncode == 0 and "checked: H-Anim rules, x3d-4.0.xsd" in done.stderr
 
 
 def test_a_404_is_one_line_and_leaves_no_cache(server, cache):
     env, folder = cache
-    done = run("schema", "fetch", "--from", server.url + "nothing/here/", env=env)
+    done = invoke("schema", "fetch", "--from", server.url + "nothing/here/", env=env)
     assert done.returncode == 1
     assert done.stderr.splitlines() == [
         f"poser2hanim: error: cannot download {server.url}nothing/here/x3d-3.3.xsd: HTTP 404 File not found"]
@@ -101,7 +101,7 @@ def test_a_404_is_one_line_and_leaves_no_cache(server, cache):
 def test_a_missing_include_leaves_no_partial_cache(server, cache):
     env, folder = cache
     server.broken["x3d-4.0-Web3dExtensionsPrivate.xsd"] = None
-    done = run("schema", "fetch", "--from", server.url, "-v", env=env)
+    done = invoke("schema", "fetch", "--from", server.url, "-v", env=env)
     assert done.returncode == 1 and "Traceback" not in done.stderr
     assert error_lines(done.stderr) == [
         f"poser2hanim: error: cannot download {server.url}x3d-4.0-Web3dExtensionsPrivate.xsd: HTTP 404 Not Found"]
@@ -113,7 +113,7 @@ def test_a_schema_that_does_not_compile_is_not_installed(server, cache):
     env, folder = cache
     server.broken["x3d-3.3-Web3dExtensionsPublic.xsd"] = (
         b'<xs:schema xmlns:xs="http://www.w3.org/2001/XMLSchema"><xs:element name="X3D" type="Nope"/></xs:schema>')
-    done = run("schema", "fetch", "--from", server.url, env=env)
+    done = invoke("schema", "fetch", "--from", server.url, env=env)
     assert done.returncode == 1 and len(done.stderr.splitlines()) == 1
     assert "x3d-3.3.xsd: the downloaded schema does not compile" in done.stderr
     assert left_in(folder.parent) == []
@@ -124,7 +124,7 @@ def test_a_server_that_is_down(cache):
     with socket.socket() as s:  # a port nothing listens on
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
-    done = run("schema", "fetch", "--from", f"http://127.0.0.1:{port}/", env=env)
+    done = invoke("schema", "fetch", "--from", f"http://127.0.0.1:{port}/", env=env)
     assert done.returncode == 1 and len(done.stderr.splitlines()) == 1
     assert done.stderr.startswith(f"poser2hanim: error: cannot download http://127.0.0.1:{port}/x3d-3.3.xsd: ")
     assert "refused" in done.stderr

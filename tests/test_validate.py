@@ -140,9 +140,9 @@ def test_not_well_formed(tmp_path):
 def test_validation_never_touches_the_network(tmp_path):
     """An external DTD and external entities that point at a live local server: no request comes."""
     import http.server
-    import subprocess
-    import sys
     import threading
+
+    from cli_run import invoke
 
     requests = []
 
@@ -164,7 +164,7 @@ def test_validation_never_touches_the_network(tmp_path):
         f'<?xml version="1.0"?>\n<!DOCTYPE X3D SYSTEM "{url}/x3d.dtd" [<!ENTITY remote SYSTEM "{url}/e.xml">]>\n'
         '<X3D version="3.3" profile="Immersive"><Scene><Script>&remote;</Script></Scene></X3D>\n')
     try:
-        done = subprocess.run([sys.executable, "-m", "converter", "validate", str(probe)], capture_output=True, text=True)
+        done = invoke("validate", probe)
         report = validate_file(probe)
     finally:
         server.shutdown()
