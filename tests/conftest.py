@@ -22,10 +22,7 @@ SHARED = Path(os.environ.get("POSER2HANIM_SHARED", REPO.parent / "shared"))
 SAMPLES = REPO / "samples"
 SHARED_ABSENT = f"{SHARED} is absent: the shared reference material (real figures, X3D schemas) sits beside the checkout"
 
-# Tests of other modules that take over 5 s here (pytest --durations): `-m "not slow"` leaves them out
-SLOW = (
-    "test_synthetic.py::",
-)
+PLACEHOLDER = "<no shared models>"  # shared_models() without ../shared: its tests skip
 BROWSER_FIXTURES = {"browsers", "browsers_present"}  # test_browser.py's: Castle Game Engine, X_ITE in Chromium
 SHARED_FIXTURES = {"xsd33", "schema_dir"}
 USES_SHARED = re.compile(r"require_shared|shared_figure|shared_models|korean_models|\bSHARED\b|[\"']shared[\"']")
@@ -44,7 +41,7 @@ def require_shared(*parts: str) -> Path:
 def shared_models() -> list[str]:
     models = SHARED / "models"
     if not models.is_dir():
-        return ["<no shared models>"]
+        return [PLACEHOLDER]
     return sorted(d.name for d in models.iterdir() if (d / "truth.json").is_file())
 
 
@@ -105,22 +102,28 @@ def joint_errors(figure: Figure, skeleton) -> dict[str, float]:
 
 
 def pytest_collection_modifyitems(config, items):
-    """Mark browser tests (their fixtures), tests of ../shared (fixtures, parameters, source) and SLOW."""
+    """Mark browser tests (by their fixtures), tests of ../shared (fixtures, parameters, source), and
+    as slow a test parametrized over the shared figures, run on each one (a parameter that is a
+    figure's name, or starts with it and a dash); other slow tests mark themselves."""
     for item in items:
         names = set(item.fixturenames)
         if names & BROWSER_FIXTURES:
             item.add_marker(pytest.mark.browser)
-        if names & SHARED_FIXTURES or _mentions_shared(item):
+        over_shared_figures = any(value.split("-", 1)[0] in _shared_names() for value in _parameters(item))
+        if over_shared_figures or names & SHARED_FIXTURES or _mentions_shared(item):
             item.add_marker(pytest.mark.shared)
-        if any(item.nodeid.split("/")[-1].startswith(slow) for slow in SLOW):
+        if over_shared_figures:
             item.add_marker(pytest.mark.slow)
 
 
+def _parameters(item) -> set[str]:
+    """The test's string parameters."""
+    callspec = getattr(item, "callspec", None)
+    return {value for value in callspec.params.values() if isinstance(value, str)} if callspec else set()
+
+
 def _mentions_shared(item) -> bool:
-    params = getattr(item, "callspec", None)
-    if params is not None and any(value == "shared" or (isinstance(value, str) and value.startswith("<no shared"))
-                                  or value in _shared_names() for value in params.params.values()
-                                  if isinstance(value, str)):
+    if "shared" in _parameters(item):
         return True
     functions = [getattr(item, "function", None)]
     functions += [d.func for defs in item._fixtureinfo.name2fixturedefs.values() for d in defs]
@@ -129,7 +132,7 @@ def _mentions_shared(item) -> bool:
 
 @functools.lru_cache(maxsize=1)
 def _shared_names() -> frozenset[str]:
-    return frozenset(shared_models())
+    return frozenset(shared_models()) | {PLACEHOLDER}
 
 
 def _source(function) -> str:

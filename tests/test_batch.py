@@ -67,6 +67,7 @@ def test_all_good_exits_0_and_one_job_runs_in_the_command(tmp_path, library):
     assert len(re.findall(r", 3 threads\)$", done.stderr, re.M)) == 3, "one job has the whole thread budget"
 
 
+@pytest.mark.slow  # starts worker processes
 def test_quiet_prints_only_the_failures_and_their_count(tmp_path, library):
     done = invoke("batch", *sorted(library.glob("*.obj")), "-o", tmp_path / "out", "-q")
     assert done.returncode == 1

@@ -37,12 +37,14 @@ def edition_2(tmp_path_factory):
     return result, parse_document(target)
 
 
+@pytest.mark.slow  # the edition_2 fixture: MakeHuman converted to X3D 4.0
 def test_x3d_4_output_is_valid_against_the_4_0_schema(edition_2, xsd40):
     _, tree = edition_2
     assert xsd40.validate(tree), xsd40.error_log
     assert check_hanim(tree) == []
 
 
+@pytest.mark.slow  # the edition_2 fixture: MakeHuman converted to X3D 4.0
 def test_x3d_4_output_speaks_hanim_2(edition_2):
     result, tree = edition_2
     root = tree.getroot()
@@ -57,6 +59,7 @@ def test_x3d_4_output_speaks_hanim_2(edition_2):
     assert int(humanoid.get("loa")) == level_of_articulation(names, standard) == result.humanoid.loa
 
 
+@pytest.mark.slow  # the edition_2 fixture: MakeHuman converted to X3D 4.0
 def test_the_salute_moves_the_hanim_2_wrist(edition_2):
     result, tree = edition_2
     moved = {i.joint for i in result.motion.interpolators}
@@ -111,6 +114,7 @@ def per_vertex(count: int, weights: dict) -> tuple[np.ndarray, np.ndarray]:
     return totals, influences
 
 
+@pytest.mark.slow  # the skinned fixture: three skinned conversions
 @pytest.mark.parametrize("label", ["rigid", "smooth", "smooth-4.0"])
 def test_skinned_output_is_valid(skinned, label, xsd33, xsd40):
     _, tree = skinned[label]
@@ -158,6 +162,7 @@ def largest_weight_step(tree) -> float:
     return worst
 
 
+@pytest.mark.slow  # the skinned fixture: three skinned conversions
 def test_smooth_weights_change_gently_across_edges(skinned):
     """1 for rigid skins, where a seam's two sides jump from one joint to the other; far less when smooth."""
     assert largest_weight_step(skinned["rigid"][1]) == pytest.approx(1.0)
@@ -185,6 +190,7 @@ def edge_pairs(coord_index: np.ndarray) -> np.ndarray:
     return np.concatenate(pairs)
 
 
+@pytest.mark.slow  # the skinned fixture: three skinned conversions
 def test_blending_stays_within_the_band_of_a_seam(skinned):
     result, tree = skinned["smooth"]
     points, weights = weights_of(tree)
@@ -199,6 +205,7 @@ def test_blending_stays_within_the_band_of_a_seam(skinned):
     assert nearest.max() <= 1 + 1e-9
 
 
+@pytest.mark.slow  # the skinned fixture: three skinned conversions
 def test_rigid_skin_at_the_salute_is_where_the_rigid_segments_are(skinned):
     """Linear blend skinning with the rigid weights puts every vertex where its part's segment takes it."""
     result, tree = skinned["rigid"]

@@ -54,10 +54,18 @@ def x3d33_cases() -> list[str]:
     return [name for name, (_, options) in cases().items() if options.x3d_version == "3.3"]
 
 
+class Trees(dict):
+    """Each case's validated XML tree, built when first asked for."""
+
+    def __missing__(self, name: str) -> etree._ElementTree:
+        source, options = cases()[name]
+        self[name] = convert(source, None, options).tree
+        return self[name]
+
+
 @pytest.fixture(scope="session")
-def trees() -> dict[str, etree._ElementTree]:
-    """Each case's validated XML tree, built once."""
-    return {name: convert(source, None, options).tree for name, (source, options) in cases().items()}
+def trees() -> Trees:
+    return Trees()
 
 
 def encoded(tree: etree._ElementTree, suffix: str, **settings) -> bytes:
@@ -494,7 +502,8 @@ def files(trees) -> dict[tuple[str, str], Path]:
     BUILD.mkdir(parents=True, exist_ok=True)
     SCREENS.mkdir(parents=True, exist_ok=True)
     out = {}
-    for name, tree in trees.items():
+    for name in cases():
+        tree = trees[name]
         for suffix in (".x3d", ".x3dv", ".x3dj", ".wrl", ".html"):
             if suffix == ".wrl" and tree.getroot().get("version") != "3.3":
                 continue

@@ -71,7 +71,7 @@ def test_bad_paths(tmp_path):
         assert "Traceback" not in done.stderr
 
 
-@pytest.mark.slow
+@pytest.mark.slow  # four processes
 def test_same_bytes_across_runs_and_hash_seeds(tmp_path):
     """In processes of their own, each with its hash seed."""
     from cli_run import clean_env

@@ -25,7 +25,7 @@ def make():
     return found
 
 
-@pytest.mark.slow
+@pytest.mark.slow  # make converts every sample in processes of its own
 def test_make_j2_converts_every_sample(tmp_path, make, schema_dir):
     from converter.validate import validate_file
 

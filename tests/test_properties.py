@@ -19,6 +19,8 @@ from converter.map_parts import map_parts
 from converter.pipeline import Options, build
 from converter.validate import check_hanim
 
+pytestmark = pytest.mark.slow  # hundreds of random figures
+
 FIGURE = (SAMPLES / "simple.obj").read_bytes()
 LINES = FIGURE.split(b"\n")
 TOKENS = [b"", b"nan", b"-inf", b"1e309", b"0", b"-1", b"-99999", b"99999999999999999999", b"1.5", b"x", b"//", b"/",
@@ -84,7 +86,6 @@ def test_reader_gives_a_consistent_mesh_or_names_a_line(data):
     assert len(mesh.face_group) == mesh.face_count and mesh.face_group.max(initial=0) < max(1, len(mesh.group_names))
 
 
-@pytest.mark.slow
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 @given(mutations())
 def test_conversion_gives_a_valid_humanoid_or_a_clean_error(tmp_path_factory, data):

@@ -64,6 +64,7 @@ def left_in(folder: Path) -> list[str]:
     return sorted(p.name for p in folder.rglob("*")) if folder.exists() else []
 
 
+@pytest.mark.slow  # fetches and compiles both schemas
 def test_fetch_then_conversion_and_validate_use_the_cache(tmp_path, server, cache):
     env, folder = cache
     done = invoke("schema", "path", env=env)
@@ -131,6 +132,7 @@ def test_a_server_that_is_down(cache):
     assert left_in(folder.parent) == []
 
 
+@pytest.mark.slow  # fetches and compiles both schemas
 def test_a_failed_fetch_keeps_the_old_cache(server, cache, tmp_path):
     from converter.errors import ConversionError
     from converter.fetch_schemas import fetch_schemas
