@@ -1,9 +1,7 @@
 """Convert many figures at once, in parallel processes, and keep going past the bad ones.
 
-Each worker process converts one file at a time and gets an equal share of the thread budget
-(runtime.workers(), $POSER2HANIM_THREADS) for its array work, so N workers do not oversubscribe
-the cores.  Processes rather than threads: a conversion holds the GIL in much of its Python
-code, and a worker that runs out of memory takes down only its own file.
+Each worker process converts one file at a time with an equal share of the thread budget
+(runtime.workers(), $POSER2HANIM_THREADS); bench/runtime.md says why processes.
 
 Outputs are OUTDIR/<stem>.<ext>.  Inputs whose outputs would have the same name (a/body.obj and
 b/body.obj, or Body.obj and body.obj on a case-insensitive disk) are not converted over one

@@ -130,8 +130,7 @@ def build(source: str | Path, options: Options, clock: _Clock | None = None) -> 
     if animation == "salute" and not can_salute(humanoid):
         warnings.append("no salute: the figure lacks a right arm or a head")
         animation = None
-    # the humanoid's document does not depend on the motion: it is written (numpy formatting the
-    # big arrays, mostly without the GIL) while the motion is solved (Python, holding it)
+    # the document without the motion, written while the motion is solved (bench/runtime.md)
     document = _Background(x3d_document, humanoid, None, options.x3d_version, None, {"source": Path(source).name})
     clock.start("animate")
     try:
@@ -193,8 +192,7 @@ def write_atomically(target: str | Path, data: bytes) -> None:
 
 
 class _Background:
-    """Run a function in a thread, alongside work that holds the GIL less or more (lxml compiles
-    an XSD without it); result() hands over its value or its error."""
+    """Run function(*args) in a thread; result() waits and hands over its value or its error."""
 
     def __init__(self, function, *args):
         self._value = self._error = None

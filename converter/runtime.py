@@ -1,5 +1,5 @@
-"""How the process runs: one pool of threads for array work (numpy lets go of the GIL in its
-loops over big arrays, so blocks of such work run on every core), and how it takes memory."""
+"""How the process runs: one pool of threads for array work (blockwise), and how it takes memory
+(tune_memory); bench/runtime.md says why."""
 
 from __future__ import annotations
 
@@ -43,12 +43,7 @@ M_ARENA_MAX = -8  # glibc's mallopt parameter
 
 
 def _one_malloc_arena() -> None:
-    """Keep glibc's malloc to one arena.
-
-    Each thread that allocates would get an arena of its own, and memory freed in one is not
-    reused by another: with the array work spread over threads, the peak grows by a sixth for
-    the same work.  The big arrays come from mmap, without the arena's lock, so one costs no time.
-    """
+    """Keep glibc's malloc to one arena for all threads; nothing where malloc is not glibc's."""
     try:
         ctypes.CDLL(None).mallopt(M_ARENA_MAX, 1)
     except (OSError, AttributeError):  # not glibc
@@ -56,12 +51,8 @@ def _one_malloc_arena() -> None:
 
 
 def _small_pages() -> None:
-    """Ask numpy not to request transparent huge pages for big arrays.
-
-    Where the kernel compacts memory on the spot to serve them (defrag 'madvise' or 'always'),
-    a fresh array of tens of megabytes costs far more to fault in than it saves; a conversion
-    makes many such arrays, once each.
-    """
+    """Ask numpy not to request transparent huge pages for big arrays where the kernel compacts
+    memory on the spot to serve them (defrag 'madvise' or 'always')."""
     try:
         with open("/sys/kernel/mm/transparent_hugepage/defrag") as f:
             stalls = any(f"[{mode}]" in f.read() for mode in ("madvise", "always"))

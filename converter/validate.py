@@ -1,4 +1,4 @@
-"""Stage 8: check an X3D document: the H-Anim rules, then the official X3D XML Schema.
+"""Check an X3D document: the H-Anim rules, then the official X3D XML Schema.
 
 Documents are parsed without expanding entities, without a DTD and without
 network access, so a hostile file can neither read local files nor call out.
@@ -102,14 +102,9 @@ def document_elements(root: etree._Element) -> frozenset[str]:
 
 @functools.lru_cache(maxsize=8)
 def load_schema(path: Path, elements: frozenset[str] | None = None) -> Schema:
-    """The official XSD, compiled.
-
-    With ``elements``, only those element declarations keep their content.  Every other
-    global element keeps its name, so every content model is unchanged, but compiles to an
-    empty type.  For a document made of those elements alone the verdict and the messages
-    are the full schema's (tests/test_validate.py compares them), and compiling takes a
-    tenth of the time: the full X3D 3.3 schema takes over a second.
-    """
+    """The official XSD, compiled; with ``elements``, only those element declarations keep their
+    content (the others compile to an empty type), which gives the full schema's verdict and
+    messages for a document of those elements alone (tests/test_validate.py, bench/runtime.md)."""
     try:
         document = etree.parse(str(path), etree.XMLParser(no_network=True, remove_comments=True))
         if elements is not None:
@@ -473,11 +468,8 @@ def _has_event(node_fields: dict[str, str], name: str | None, sends: bool) -> bo
 
 def validate(tree: etree._ElementTree, schema: Schema | None = None, source: str = "",
              humanoid: Humanoid | None = None) -> Report:
-    """H-Anim rules, geometry arrays, and the XSD when given.
-
-    With the humanoid the tree was written from, its arrays are checked as numbers before
-    they became text, rather than parsed back, and the XSD reads shortened arrays (check_schema).
-    """
+    """The Report of the H-Anim rules, the geometry arrays and the XSD when given; with the humanoid
+    the tree was written from, its arrays are checked as numbers, not parsed back from the text."""
     if humanoid is None:
         problems = check_hanim(tree) + check_arrays(tree.getroot())
     else:

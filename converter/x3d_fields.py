@@ -1,9 +1,8 @@
 """X3D field values as text (ISO/IEC 19775-1, 5 Field type reference).
 
-Numbers are formatted by numpy as digit arrays, not one by one: a mesh's
-coordinates are millions of numbers.  Each number is written with a fixed
-number of decimals, then trailing zeros, a bare point and the sign of zero
-are dropped, so equal inputs always give equal bytes.
+Numbers are formatted by numpy as digit arrays, not one by one.  Each number is written with
+a fixed number of decimals, then trailing zeros, a bare point and the sign of zero are dropped,
+so equal inputs always give equal bytes.
 """
 
 from __future__ import annotations

@@ -41,84 +41,112 @@ def first_line(data: bytes, prefix: bytes) -> int:
     return next(i for i, line in enumerate(lines_of(data), 1) if line.startswith(prefix))
 
 
+class _Cases:
+    """The cases as they are added, their files written to folder when there is one."""
+
+    def __init__(self, folder: Path | None):
+        self.folder, self.cases = folder, []
+        self.figure = base()
+        self.rows = lines_of(self.figure)
+        self.face = first_line(self.figure, b"f ")
+        self.vertex = first_line(self.figure, b"v ")
+
+    def add(self, name: str, data: bytes, outcome: str, line: int | None = None, words: str = "", why: str = "",
+            suffix: str = ".obj") -> None:
+        if self.folder is not None:
+            (self.folder / f"{name}{suffix}").write_bytes(data)
+        self.cases.append(Case(name, f"{name}{suffix}", outcome, line, words, why))
+
+    def with_line(self, number: int, text: bytes) -> bytes:
+        """The figure with line ``number`` (1-based) replaced."""
+        changed = list(self.rows)
+        changed[number - 1] = text
+        return b"\n".join(changed)
+
+
 def corpus(folder: Path | None) -> list[Case]:
     """The cases; with a folder, their files are written there too."""
     if folder is not None:
         folder.mkdir(parents=True, exist_ok=True)
-    figure = base()
-    cases: list[Case] = []
+    cases = _Cases(folder)
+    for kind in (_nearly_empty, _not_text, _bad_vertices, _bad_faces, _bad_groups, _awkward_but_fine):
+        kind(cases)
+    return cases.cases
 
-    def add(name: str, data: bytes, outcome: str, line: int | None = None, words: str = "", why: str = "",
-            suffix: str = ".obj") -> None:
-        if folder is not None:
-            (folder / f"{name}{suffix}").write_bytes(data)
-        cases.append(Case(name, f"{name}{suffix}", outcome, line, words, why))
 
-    face = first_line(figure, b"f ")
-    vertex = first_line(figure, b"v ")
-    rows = lines_of(figure)
+def _nearly_empty(c: _Cases) -> None:
+    """Nearly empty."""
+    c.add("empty", b"", "error", 1, "no faces")
+    c.add("blank_lines", b"\n\n   \n\t\n", "error", 4, "no faces")
+    c.add("comments_only", b"# exported\n# nothing else\n", "error", 2, "no faces")
 
-    def with_line(number: int, text: bytes) -> bytes:
-        """The figure with line ``number`` (1-based) replaced."""
-        changed = list(rows)
-        changed[number - 1] = text
-        return b"\n".join(changed)
 
-    # nearly empty
-    add("empty", b"", "error", 1, "no faces")
-    add("blank_lines", b"\n\n   \n\t\n", "error", 4, "no faces")
-    add("comments_only", b"# exported\n# nothing else\n", "error", 2, "no faces")
-    # not text
-    add("binary", bytes(range(256)) * 4, "error", 1, "binary")
-    add("utf16", "v 0 0 0\nv 1 0 0\n".encode("utf-16"), "error", 1, "UTF-16")
-    add("nul_byte", with_line(face + 3, b"f 1 2\x003"), "error", face + 3, "binary")
-    # bad vertices
-    add("nan_vertex", with_line(vertex + 4, b"v 0.1 nan 0.2"), "error", vertex + 4, "not finite")
-    add("inf_vertex", with_line(vertex + 5, b"v inf 0 0"), "error", vertex + 5, "not finite")
-    add("two_coordinates", with_line(vertex + 6, b"v 0.1 0.2"), "error", vertex + 6, "needs 3")
-    add("letters_in_vertex", with_line(vertex + 7, b"v 0.1 abc 0.2"), "error", vertex + 7, "'abc'")
-    add("huge_numbers", with_line(vertex + 8, b"v 0 1e30 0"), "ok", words="fits no unit",
-        why="a finite if absurd coordinate: the size warning names the unit taken")
-    # bad faces
-    add("index_zero", with_line(face, b"f 0 1 2"), "error", face, "index 0")
-    add("index_out_of_range", with_line(face, b"f 1 2 99999999"), "error", face, "out of range")
-    add("negative_beyond_start", with_line(face, b"f -1 -2 -9999999"), "error", face, "before the first vertex")
-    add("index_not_integer", with_line(face, b"f 1 2 3.5"), "error", face, "whole numbers")
-    add("faces_before_vertices", b"g hip\nf 1 2 3\n" + TRIANGLE, "error", 2, "out of range")
-    add("two_corner_face", with_line(face, b"f 1 2"), "error", face, "at least 3 corners")
-    add("mixed_corner_forms", with_line(face, b"f 1/1 2 3"), "error", face, "mix the forms")
-    add("texcoord_missing", TRIANGLE + b"g hip\nf 1/1 2/2 3/3\n", "error", 5, "texture coordinate index 1")
-    add("enormous_index", with_line(face, b"f 1 2 123456789012345678901234567890"), "error", face, "")
-    # bad groups
-    add("no_groups", b"\n".join(r for r in rows if not r.startswith(b"g ")), "error", 1, "no known body part")
-    add("only_vertices", b"\n".join(r for r in rows if r.startswith(b"v ")), "error", None, "no faces")
-    add("only_unknown_groups", figure.replace(b"\ng ", b"\ng thing_"), "error", None, "no known body part")
-    add("one_group", b"\n".join(r for r in rows if not r.startswith(b"g ") or r == b"g hip"), "ok",
-        words="no salute", why="everything is the hip: a humanoid of one segment, no arm to salute with")
-    # awkward but fine
-    add("crlf", figure.replace(b"\n", b"\r\n"), "ok")
-    add("cr_only", figure.replace(b"\n", b"\r"), "ok", why="classic Mac line ends")
-    add("utf8_bom", b"\xef\xbb\xbf" + figure, "ok")
-    add("tabs", figure.replace(b" ", b"\t"), "ok")
-    add("continuations", figure.replace(b"\nv ", b"\nv \\\n", 50), "ok")
-    add("missing_mtllib", b"mtllib nowhere/figure.mtl\nusemtl skin\n" + figure, "ok")
-    add("xml_specials_in_names", figure.replace(b"g head", b"g head\ng <&>\"' & </X3D>"), "ok",
-        words="unknown group", why="names never reach the XML unescaped")
-    add("non_ascii_names", figure.replace(b"g head", "g head\ng Kopf_über_头".encode()), "ok", words="unknown group")
-    add("long_name", figure.replace(b"g head", b"g head\ng " + b"n" * 20000), "ok", words="unknown group")
-    add("huge_comment", b"# " + b"x" * 5_000_000 + b"\n" + figure, "ok")
-    add("repeated_groups", figure + b"\ng hip\n" + b"\n".join(r for r in rows[face - 1:face + 20] if r.startswith(b"f ")) + b"\n", "ok")
-    add("two_figures", figure.replace(b"g hip", b"g hip:1").replace(b"g chest", b"g chest:2"), "ok",
-        words="converting figure 1 only")
-    add("o_statements", figure.replace(b"\ng ", b"\no "), "ok", why="objects name the parts when there are no groups")
-    add("gzip", gzip.compress(figure, mtime=0), "ok", suffix=".obj.gz")
-    cut = figure.index(b"\n", len(figure) * 2 // 3)
-    end = figure.index(b" ", figure.index(b" ", cut + 3) + 1)
-    truncated = figure[:end]  # the file ends in the middle of a face, after its second index
-    add("truncated", truncated, "error", truncated.count(b"\n") + 1, "at least 3 corners")
-    add("parts_apart", _apart((SAMPLES / "unwelded.obj").read_bytes()), "ok", words="do not touch",
-        why="no boundary within any sensible r")
-    return cases
+def _not_text(c: _Cases) -> None:
+    """Not text."""
+    c.add("binary", bytes(range(256)) * 4, "error", 1, "binary")
+    c.add("utf16", "v 0 0 0\nv 1 0 0\n".encode("utf-16"), "error", 1, "UTF-16")
+    c.add("nul_byte", c.with_line(c.face + 3, b"f 1 2\x003"), "error", c.face + 3, "binary")
+
+
+def _bad_vertices(c: _Cases) -> None:
+    """Bad vertices."""
+    c.add("nan_vertex", c.with_line(c.vertex + 4, b"v 0.1 nan 0.2"), "error", c.vertex + 4, "not finite")
+    c.add("inf_vertex", c.with_line(c.vertex + 5, b"v inf 0 0"), "error", c.vertex + 5, "not finite")
+    c.add("two_coordinates", c.with_line(c.vertex + 6, b"v 0.1 0.2"), "error", c.vertex + 6, "needs 3")
+    c.add("letters_in_vertex", c.with_line(c.vertex + 7, b"v 0.1 abc 0.2"), "error", c.vertex + 7, "'abc'")
+    c.add("huge_numbers", c.with_line(c.vertex + 8, b"v 0 1e30 0"), "ok", words="fits no unit",
+          why="a finite if absurd coordinate: the size warning names the unit taken")
+
+
+def _bad_faces(c: _Cases) -> None:
+    """Bad faces."""
+    c.add("index_zero", c.with_line(c.face, b"f 0 1 2"), "error", c.face, "index 0")
+    c.add("index_out_of_range", c.with_line(c.face, b"f 1 2 99999999"), "error", c.face, "out of range")
+    c.add("negative_beyond_start", c.with_line(c.face, b"f -1 -2 -9999999"), "error", c.face, "before the first vertex")
+    c.add("index_not_integer", c.with_line(c.face, b"f 1 2 3.5"), "error", c.face, "whole numbers")
+    c.add("faces_before_vertices", b"g hip\nf 1 2 3\n" + TRIANGLE, "error", 2, "out of range")
+    c.add("two_corner_face", c.with_line(c.face, b"f 1 2"), "error", c.face, "at least 3 corners")
+    c.add("mixed_corner_forms", c.with_line(c.face, b"f 1/1 2 3"), "error", c.face, "mix the forms")
+    c.add("texcoord_missing", TRIANGLE + b"g hip\nf 1/1 2/2 3/3\n", "error", 5, "texture coordinate index 1")
+    c.add("enormous_index", c.with_line(c.face, b"f 1 2 123456789012345678901234567890"), "error", c.face, "")
+
+
+def _bad_groups(c: _Cases) -> None:
+    """Bad groups."""
+    c.add("no_groups", b"\n".join(r for r in c.rows if not r.startswith(b"g ")), "error", 1, "no known body part")
+    c.add("only_vertices", b"\n".join(r for r in c.rows if r.startswith(b"v ")), "error", None, "no faces")
+    c.add("only_unknown_groups", c.figure.replace(b"\ng ", b"\ng thing_"), "error", None, "no known body part")
+    c.add("one_group", b"\n".join(r for r in c.rows if not r.startswith(b"g ") or r == b"g hip"), "ok",
+          words="no salute", why="everything is the hip: a humanoid of one segment, no arm to salute with")
+
+
+def _awkward_but_fine(c: _Cases) -> None:
+    """Awkward but fine."""
+    c.add("crlf", c.figure.replace(b"\n", b"\r\n"), "ok")
+    c.add("cr_only", c.figure.replace(b"\n", b"\r"), "ok", why="classic Mac line ends")
+    c.add("utf8_bom", b"\xef\xbb\xbf" + c.figure, "ok")
+    c.add("tabs", c.figure.replace(b" ", b"\t"), "ok")
+    c.add("continuations", c.figure.replace(b"\nv ", b"\nv \\\n", 50), "ok")
+    c.add("missing_mtllib", b"mtllib nowhere/figure.mtl\nusemtl skin\n" + c.figure, "ok")
+    c.add("xml_specials_in_names", c.figure.replace(b"g head", b"g head\ng <&>\"' & </X3D>"), "ok",
+          words="unknown group", why="names never reach the XML unescaped")
+    c.add("non_ascii_names", c.figure.replace(b"g head", "g head\ng Kopf_über_头".encode()), "ok",
+          words="unknown group")
+    c.add("long_name", c.figure.replace(b"g head", b"g head\ng " + b"n" * 20000), "ok", words="unknown group")
+    c.add("huge_comment", b"# " + b"x" * 5_000_000 + b"\n" + c.figure, "ok")
+    some_faces = b"\n".join(r for r in c.rows[c.face - 1:c.face + 20] if r.startswith(b"f "))
+    c.add("repeated_groups", c.figure + b"\ng hip\n" + some_faces + b"\n", "ok")
+    c.add("two_figures", c.figure.replace(b"g hip", b"g hip:1").replace(b"g chest", b"g chest:2"), "ok",
+          words="converting figure 1 only")
+    c.add("o_statements", c.figure.replace(b"\ng ", b"\no "), "ok",
+          why="objects name the parts when there are no groups")
+    c.add("gzip", gzip.compress(c.figure, mtime=0), "ok", suffix=".obj.gz")
+    cut = c.figure.index(b"\n", len(c.figure) * 2 // 3)
+    end = c.figure.index(b" ", c.figure.index(b" ", cut + 3) + 1)
+    truncated = c.figure[:end]  # the file ends in the middle of a face, after its second index
+    c.add("truncated", truncated, "error", truncated.count(b"\n") + 1, "at least 3 corners")
+    c.add("parts_apart", _apart((SAMPLES / "unwelded.obj").read_bytes()), "ok", words="do not touch",
+          why="no boundary within any sensible r")
 
 
 def _apart(figure: bytes) -> bytes:
