@@ -1,5 +1,5 @@
 """Shared fixtures: the reference material in ../shared, and the official X3D schemas; and the
-markers slow, browser and shared, given here by the tests' names and fixtures (pyproject.toml).
+markers browser and shared, and slow for the tests run on every shared figure (pyproject.toml).
 
 Tests that need ../shared skip when it is absent (a user's fresh clone), all with one reason
 summed up in one line, and fail instead under CI=true, so CI can never skip them silently.
@@ -135,6 +135,7 @@ def _shared_names() -> frozenset[str]:
     return frozenset(shared_models()) | {PLACEHOLDER}
 
 
+@functools.lru_cache(maxsize=None)
 def _source(function) -> str:
     try:
         return inspect.getsource(function)

@@ -29,6 +29,7 @@ def library(tmp_path):
     return folder
 
 
+@pytest.mark.slow  # starts worker processes
 def test_one_bad_file_among_good_ones(tmp_path, library, xsd33):
     out = tmp_path / "out"
     sources = sorted(library.glob("*.obj"))

@@ -123,6 +123,7 @@ def test_skinned_output_is_valid(skinned, label, xsd33, xsd40):
     assert check_hanim(tree) == []
 
 
+@pytest.mark.slow  # the skinned fixture: three skinned conversions
 @pytest.mark.parametrize("label", ["rigid", "smooth", "smooth-4.0"])
 def test_one_coordinate_serves_skin_coord_and_the_skin(skinned, label):
     _, tree = skinned[label]
@@ -135,6 +136,7 @@ def test_one_coordinate_serves_skin_coord_and_the_skin(skinned, label):
     assert len([s for s in humanoid.iter("HAnimSegment") if s.get("DEF")]) == 54
 
 
+@pytest.mark.slow  # the skinned fixture: three skinned conversions
 @pytest.mark.parametrize("label", ["rigid", "smooth", "smooth-4.0"])
 def test_weights_sum_to_one_with_at_most_four_joints(skinned, label):
     result, tree = skinned[label]
@@ -228,6 +230,7 @@ def test_rigid_skin_at_the_salute_is_where_the_rigid_segments_are(skinned):
     assert gaps.max() < 1e-5
 
 
+@pytest.mark.slow  # the skinned fixture: three skinned conversions
 def test_validate_catches_broken_skin_weights(skinned, tmp_path):
     _, tree = skinned["smooth"]
     root = etree.fromstring(etree.tostring(tree))

@@ -31,6 +31,7 @@ from test_browser import HERE, MIN_COVERAGE, SCREENS, castle, coverage, require_
 BUILD = REPO / "build" / "encodings"
 SHARED_FIGURE = "makehuman"  # the biggest shared figure: 52 parts, welded
 LOCAL_XITE = "/x_ite/x_ite.min.js"  # where tests/browser/xite.mjs serves the installed X_ITE
+SLOW_CASES = {"welded-4.0"}  # its salute, in HAnim 2.0's joints, takes seconds to solve
 
 
 # The cases: every sample with its salute and still, a shared figure, a skinned humanoid, X3D 4.0
@@ -48,6 +49,11 @@ def cases() -> dict[str, tuple[Path, Options]]:
     found["simple-skinned"] = (SAMPLES / "simple.obj", Options(skin="skinned"))
     found["welded-4.0"] = (SAMPLES / "welded.obj", Options(x3d_version="4.0"))
     return found
+
+
+def case_params() -> list:
+    """Every case as a test parameter, SLOW_CASES marked slow."""
+    return [pytest.param(name, marks=pytest.mark.slow) if name in SLOW_CASES else name for name in cases()]
 
 
 def x3d33_cases() -> list[str]:
@@ -221,7 +227,7 @@ def classic_facts(parsed: ClassicFile) -> dict:
     }
 
 
-@pytest.mark.parametrize("name", list(cases()))
+@pytest.mark.parametrize("name", case_params())
 def test_classic_vrml_reads_back_as_the_tree(trees, name):
     tree = trees[name]
     text = encoded(tree, ".x3dv").decode()
@@ -279,6 +285,7 @@ def test_vrml97_declares_displacer_only_when_used(trees):
     assert "displacers [\n" in text
 
 
+@pytest.mark.slow  # the welded-4.0 case
 def test_vrml97_of_an_x3d_4_tree_is_refused(trees):
     with pytest.raises(ConversionError, match=r"\.wrl carries H-Anim 1\.1.*--x3d-version 3\.3"):
         wrl.encode(trees["welded-4.0"])
@@ -312,7 +319,7 @@ def json_facts(document: dict) -> dict:
     }
 
 
-@pytest.mark.parametrize("name", list(cases()))
+@pytest.mark.parametrize("name", case_params())
 def test_json_reads_back_as_the_tree(trees, name):
     tree = trees[name]
     document = json.loads(encoded(tree, ".x3dj"))

@@ -72,6 +72,7 @@ def without_matplotlib(*args, **kwargs) -> subprocess.CompletedProcess:
                           text=True, env=clean_env(), cwd=kwargs.pop("cwd", None), **kwargs)
 
 
+@pytest.mark.slow  # fresh interpreters, without matplotlib
 def test_without_matplotlib_one_line_and_exit_1(tmp_path):
     out = tmp_path / "a.x3d"
     done = without_matplotlib(SAMPLES / "simple.obj", out, "--preview", tmp_path / "a.png", cwd=tmp_path)
@@ -84,6 +85,7 @@ def test_without_matplotlib_one_line_and_exit_1(tmp_path):
     assert batch.returncode == 1 and len(batch.stderr.splitlines()) == 1 and "poser2hanim[preview]" in batch.stderr
 
 
+@pytest.mark.slow  # fresh interpreters, without matplotlib
 def test_without_matplotlib_everything_else_works(tmp_path):
     out = tmp_path / "a.x3d"
     done = without_matplotlib(SAMPLES / "simple.obj", out, "--report", tmp_path / "r.csv", cwd=tmp_path)
