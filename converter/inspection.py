@@ -18,9 +18,12 @@ from .extract_joints import WELD_TOLERANCE, seam_r0, standing_height, welded_ver
 from .jobs import STDIN_NAME, STDIO, readable
 from .map_parts import group_part, part_map, shorten
 from .model import Figure
-from .pipeline import Options, build
+from .options import Options
+from .pipeline import build
 from .units import height_text
-from .write_x3d import X3D_VERSIONS
+from .scene import X3D_VERSIONS
+
+HEIGHT_DECIMALS = 9  # of the height in the OBJ's units: the unit's scale, without float noise
 
 
 def inspect_figure(source: str | Path, options: Options | None = None) -> dict:
@@ -39,7 +42,7 @@ def inspect_figure(source: str | Path, options: Options | None = None) -> dict:
             "name": units.name,
             "detected": units.detected,
             "metres_per_unit": units.metres_per_unit,
-            "height_in_units": round(units.height_in_units, 9),
+            "height_in_units": round(units.height_in_units, HEIGHT_DECIMALS),
         },
         "height": figure.height,
         "hanim_version": humanoid.version,
@@ -122,8 +125,8 @@ def format_text(facts: dict) -> str:
         f"{seams['apart']} apart" + (" (welded)" if facts["welded"] else ""),
         "parts:",
     ]
-    width = max((len(p["part"]) for p in facts["parts"]), default=4)
-    joint_width = max((len(p["joint"]) for p in facts["parts"]), default=5)
+    width = max((len(p["part"]) for p in facts["parts"]), default=len("part"))
+    joint_width = max((len(p["joint"]) for p in facts["parts"]), default=len("joint"))
     for part in facts["parts"]:
         lines.append(f"  {part['part']:<{width}}  -> {part['joint']:<{joint_width}}  {_seam_text(part['seam'])}")
     lines.append("unknown groups: " + ("none" if not facts["unknown_groups"] else ""))

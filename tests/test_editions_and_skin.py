@@ -2,14 +2,12 @@
 
 from __future__ import annotations
 
-import subprocess
-import sys
-
 import numpy as np
 import pytest
 from lxml import etree
 from scipy.spatial import cKDTree
 
+from cli_run import invoke
 from conftest import SAMPLES, require_shared
 from converter import tables
 from converter.animate import rotations_at
@@ -39,12 +37,14 @@ def edition_2(tmp_path_factory):
     return result, parse_document(target)
 
 
+@pytest.mark.slow  # the edition_2 fixture: MakeHuman converted to X3D 4.0
 def test_x3d_4_output_is_valid_against_the_4_0_schema(edition_2, xsd40):
     _, tree = edition_2
     assert xsd40.validate(tree), xsd40.error_log
     assert check_hanim(tree) == []
 
 
+@pytest.mark.slow  # the edition_2 fixture: MakeHuman converted to X3D 4.0
 def test_x3d_4_output_speaks_hanim_2(edition_2):
     result, tree = edition_2
     root = tree.getroot()
@@ -59,6 +59,7 @@ def test_x3d_4_output_speaks_hanim_2(edition_2):
     assert int(humanoid.get("loa")) == level_of_articulation(names, standard) == result.humanoid.loa
 
 
+@pytest.mark.slow  # the edition_2 fixture: MakeHuman converted to X3D 4.0
 def test_the_salute_moves_the_hanim_2_wrist(edition_2):
     result, tree = edition_2
     moved = {i.joint for i in result.motion.interpolators}
@@ -113,6 +114,7 @@ def per_vertex(count: int, weights: dict) -> tuple[np.ndarray, np.ndarray]:
     return totals, influences
 
 
+@pytest.mark.slow  # the skinned fixture: three skinned conversions
 @pytest.mark.parametrize("label", ["rigid", "smooth", "smooth-4.0"])
 def test_skinned_output_is_valid(skinned, label, xsd33, xsd40):
     _, tree = skinned[label]
@@ -121,6 +123,7 @@ def test_skinned_output_is_valid(skinned, label, xsd33, xsd40):
     assert check_hanim(tree) == []
 
 
+@pytest.mark.slow  # the skinned fixture: three skinned conversions
 @pytest.mark.parametrize("label", ["rigid", "smooth", "smooth-4.0"])
 def test_one_coordinate_serves_skin_coord_and_the_skin(skinned, label):
     _, tree = skinned[label]
@@ -133,6 +136,7 @@ def test_one_coordinate_serves_skin_coord_and_the_skin(skinned, label):
     assert len([s for s in humanoid.iter("HAnimSegment") if s.get("DEF")]) == 54
 
 
+@pytest.mark.slow  # the skinned fixture: three skinned conversions
 @pytest.mark.parametrize("label", ["rigid", "smooth", "smooth-4.0"])
 def test_weights_sum_to_one_with_at_most_four_joints(skinned, label):
     result, tree = skinned[label]
@@ -160,6 +164,7 @@ def largest_weight_step(tree) -> float:
     return worst
 
 
+@pytest.mark.slow  # the skinned fixture: three skinned conversions
 def test_smooth_weights_change_gently_across_edges(skinned):
     """1 for rigid skins, where a seam's two sides jump from one joint to the other; far less when smooth."""
     assert largest_weight_step(skinned["rigid"][1]) == pytest.approx(1.0)
@@ -187,6 +192,7 @@ def edge_pairs(coord_index: np.ndarray) -> np.ndarray:
     return np.concatenate(pairs)
 
 
+@pytest.mark.slow  # the skinned fixture: three skinned conversions
 def test_blending_stays_within_the_band_of_a_seam(skinned):
     result, tree = skinned["smooth"]
     points, weights = weights_of(tree)
@@ -201,6 +207,7 @@ def test_blending_stays_within_the_band_of_a_seam(skinned):
     assert nearest.max() <= 1 + 1e-9
 
 
+@pytest.mark.slow  # the skinned fixture: three skinned conversions
 def test_rigid_skin_at_the_salute_is_where_the_rigid_segments_are(skinned):
     """Linear blend skinning with the rigid weights puts every vertex where its part's segment takes it."""
     result, tree = skinned["rigid"]
@@ -223,6 +230,7 @@ def test_rigid_skin_at_the_salute_is_where_the_rigid_segments_are(skinned):
     assert gaps.max() < 1e-5
 
 
+@pytest.mark.slow  # the skinned fixture: three skinned conversions
 def test_validate_catches_broken_skin_weights(skinned, tmp_path):
     _, tree = skinned["smooth"]
     root = etree.fromstring(etree.tostring(tree))
@@ -244,6 +252,5 @@ def test_validate_catches_broken_skin_weights(skinned, tmp_path):
 ])
 def test_option_conflicts_are_usage_errors(tmp_path, args, words):
     target = tmp_path / ("a.wrl" if "4.0" in args else "a.x3d")
-    done = subprocess.run([sys.executable, "-m", "converter", str(SAMPLES / "simple.obj"), str(target), *args],
-                          capture_output=True, text=True)
+    done = invoke(SAMPLES / "simple.obj", target, *args)
     assert done.returncode == 2 and words in done.stderr and not target.exists()

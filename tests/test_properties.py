@@ -8,6 +8,7 @@ ConversionError. Nothing else, ever.
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
@@ -17,6 +18,8 @@ from converter.formats import obj
 from converter.map_parts import map_parts
 from converter.pipeline import Options, build
 from converter.validate import check_hanim
+
+pytestmark = pytest.mark.slow  # hundreds of random figures
 
 FIGURE = (SAMPLES / "simple.obj").read_bytes()
 LINES = FIGURE.split(b"\n")
