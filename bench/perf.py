@@ -65,7 +65,7 @@ def big_figure(label: str, folder: Path) -> Path:
     order = np.argsort(groups, kind="stable")
     out = Mesh(str(path), vertices, np.arange(0, 3 * len(faces) + 1, 3), faces[order].ravel().astype(np.int32),
                groups[order].astype(np.int32), mesh.group_names, mesh.group_lines)
-    path.write_bytes(obj.encode(out))
+    path.write_bytes(obj.mesh_bytes(out))
     return path
 
 

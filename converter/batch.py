@@ -1,7 +1,7 @@
 """Convert many figures at once, in parallel processes, and keep going past the bad ones.
 
 Each worker process converts one file at a time with an equal share of the thread budget
-(runtime.workers(), $POSER2HANIM_THREADS); bench/runtime.md says why processes.
+(runtime.workers(), $POSER2HANIM_THREADS); bench/RUNTIME.md says why processes.
 
 Outputs are OUTDIR/<stem>.<ext>.  Inputs whose outputs would have the same name (a/body.obj and
 b/body.obj, or Body.obj and body.obj on a case-insensitive disk) are not converted over one

@@ -130,7 +130,7 @@ def build(source: str | Path, options: Options, clock: _Clock | None = None) -> 
     if animation == "salute" and not can_salute(humanoid):
         warnings.append("no salute: the figure lacks a right arm or a head")
         animation = None
-    # the document without the motion, written while the motion is solved (bench/runtime.md)
+    # the document without the motion, written while the motion is solved (bench/RUNTIME.md)
     document = _Background(x3d_document, humanoid, None, options.x3d_version, None, {"source": Path(source).name})
     clock.start("animate")
     try:

@@ -1,5 +1,5 @@
 """How the process runs: one pool of threads for array work (blockwise), and how it takes memory
-(tune_memory); bench/runtime.md says why."""
+(tune_memory); bench/RUNTIME.md says why."""
 
 from __future__ import annotations
 

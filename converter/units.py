@@ -10,6 +10,7 @@ import numpy as np
 
 from .errors import ConversionError
 from .model import Figure, Units
+from .options import UNITS as UNIT_NAMES, UP_AXES
 
 METRES_PER_UNIT = {
     "m": 1.0,
@@ -19,9 +20,7 @@ METRES_PER_UNIT = {
     "in": 0.0254,
     "pnu": 2.62128,  # Poser native unit: 8.6 feet
 }
-UNIT_NAMES = ("auto", *METRES_PER_UNIT)
 PERSON_HEIGHT = (1.2, 2.2)  # metres, lowest and highest; no two units' ranges overlap, so at most one fits
-UP_AXES = ("y", "z")
 
 
 def detect_unit(height: float) -> tuple[str, bool]:

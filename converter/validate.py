@@ -104,7 +104,7 @@ def document_elements(root: etree._Element) -> frozenset[str]:
 def load_schema(path: Path, elements: frozenset[str] | None = None) -> Schema:
     """The official XSD, compiled; with ``elements``, only those element declarations keep their
     content (the others compile to an empty type), which gives the full schema's verdict and
-    messages for a document of those elements alone (tests/test_validate.py, bench/runtime.md)."""
+    messages for a document of those elements alone (tests/test_validate.py, bench/RUNTIME.md)."""
     try:
         document = etree.parse(str(path), etree.XMLParser(no_network=True, remove_comments=True))
         if elements is not None:

@@ -86,11 +86,17 @@ def test_x3d_versions_are_the_scene_editions():
     assert [edition.x3d for edition in X3D_VERSIONS.values()] == list(options.X3D_VERSIONS)
 
 
-def test_units_and_up_axes_are_the_units_module():
+def test_units_are_the_units_module_scales_and_every_up_axis_converts():
+    import numpy as np
+
     from converter import units
 
-    assert units.UNIT_NAMES == options.UNITS
-    assert units.UP_AXES == options.UP_AXES
+    assert options.UNITS == ("auto", *units.METRES_PER_UNIT)
+    point = np.array([[1.0, 2.0, 3.0]])
+    for up in options.UP_AXES:
+        assert np.allclose(units.from_y_up(units.to_y_up(point, up), up), point)
+    with pytest.raises(ValueError):
+        units.to_metres(None, "auto", "x")
 
 
 def test_skins_are_the_ones_build_humanoid_makes(figure_and_skeleton):

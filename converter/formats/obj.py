@@ -302,7 +302,7 @@ def _positions(buf: np.ndarray, byte: int) -> np.ndarray:
 
 def _parse_numbers(chunk: np.ndarray, dtype) -> np.ndarray | None:
     """All whitespace-separated numbers in chunk, or None if something else is there; integers
-    are parsed in pieces, one per core (bench/runtime.md)."""
+    are parsed in pieces, one per core (bench/RUNTIME.md)."""
     if not len(chunk):
         return np.zeros(0, dtype)
     pieces = 1 if np.dtype(dtype).kind == "f" or len(chunk) < 8 * _BLOCK else os.cpu_count() or 2
