@@ -245,8 +245,21 @@ class Interpolator:
 
 
 @dataclass
+class Translation:
+    """Key positions of one joint (the root), as rows (x, y, z) in metres, in the humanoid's frame."""
+
+    joint: str
+    key: np.ndarray
+    key_value: np.ndarray
+
+
+@dataclass
 class Motion:
+    """A clip: key times are fractions of cycle_interval seconds; rotations are each joint's
+    turn from rest (X3D's HAnimJoint rotation); translations move the root."""
+
     name: str
     cycle_interval: float
     loop: bool
     interpolators: list[Interpolator]
+    translations: list[Translation] = field(default_factory=list)
