@@ -35,6 +35,8 @@ class Mesh:
     corner_texcoord: np.ndarray | None = None
     corner_normal: np.ndarray | None = None
     line_count: int = 0
+    face_material: np.ndarray | None = None  # each face's index into material_names (usemtl), -1 for none
+    material_names: list[str] = field(default_factory=list)
 
     @property
     def face_count(self) -> int:

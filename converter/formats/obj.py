@@ -34,6 +34,7 @@ _IGNORED = {
 }
 
 V, VT, VN, F, G, O, SKIP = range(7)
+USEMTL = 7  # passed over by the geometry; names the material of the faces after it
 _KEYWORDS = {b"v": V, b"vt": VT, b"vn": VN, b"f": F, b"g": G, b"o": O}
 _KEYWORD_LENGTH = {V: 1, VT: 2, VN: 2, F: 1}
 _INDEX_NAMES = {V: "vertex", VT: "texture coordinate", VN: "normal"}
@@ -202,6 +203,8 @@ class _Lines:
         if keyword in _KEYWORDS:
             self.starts[index] += len(raw) - len(stripped)
             return _KEYWORDS[keyword]
+        if keyword == b"usemtl":
+            return USEMTL
         if keyword in _IGNORED:
             return SKIP
         shown = keyword[:40].decode("utf-8", "replace").encode("unicode_escape").decode("ascii")
@@ -417,6 +420,7 @@ def _faces(lines: _Lines, groups) -> dict:
             defined_before = np.cumsum(lines.kind == kind, dtype=np.int32)[index]
             resolved[kind] = _resolve_indices(lines, index, corners, values, defined_before, kind)
     face_group = _face_groups(index, statement_index, statement_group)
+    materials = _materials(lines, index)
     if (face_group < 0).any():
         group_names = group_names + [("default",)]
         group_lines = group_lines + [1]
@@ -429,7 +433,21 @@ def _faces(lines: _Lines, groups) -> dict:
         face_group=face_group.astype(np.int32),
         group_names=group_names,
         group_lines=group_lines,
+        **materials,
     )
+
+
+def _materials(lines: _Lines, face_lines: np.ndarray) -> dict:
+    """The usemtl statements' names, and each face's (its index among them, -1 before the first);
+    nothing when the file names no material."""
+    index = lines.of_kind(USEMTL)
+    if not len(index):
+        return {}
+    names: dict[str, int] = {}
+    statement_material = np.array([names.setdefault(" ".join(lines.text(i).split()[1:]), len(names))
+                                   for i in index.tolist()], dtype=np.int64)
+    face_material = _face_groups(face_lines, index, statement_material)
+    return {"face_material": face_material.astype(np.int32), "material_names": list(names)}
 
 
 def _corner_forms(lines: _Lines, index, chunk, line_ends, corners) -> np.ndarray:
