@@ -10,7 +10,8 @@ import click
 
 from . import __version__
 from .errors import ConversionError
-from .options import ANIMATIONS, FORMATS, REST_POSES, SCHEMA_URL, SKINS, UNITS, UP_AXES, X3D_VERSIONS, Options
+from .options import (ANIMATIONS, FORMATS, GLTF_BUFFERS, GLTF_FORMATS, REST_POSES, SCHEMA_URL, SKINS, UNITS, UP_AXES,
+                      X3D_VERSIONS, Options)
 
 PROG = "poser2hanim"
 PROGRESS_FROM = 8 << 20  # bytes of input: smaller files convert in about a second
@@ -109,6 +110,8 @@ CONVERSION_OPTIONS = (
     click.option("--animation", default=DEFAULTS.animation, show_default=True,
                  metavar="|".join((*ANIMATIONS, "FILE.json")),
                  help="The motion: the fitted salute, none, or keyframes from a JSON file (see README)."),
+    click.option("--gltf-buffer", type=click.Choice(GLTF_BUFFERS), default=DEFAULTS.gltf_buffer, show_default=True,
+                 help="For .gltf: its binary data as a data URI inside it, or beside it as NAME.bin."),
     click.option("--format", "output_format", type=click.Choice(FORMATS),
                  help="The encoding where no file name gives one: OUT - (standard output) of convert, "
                       "every output of batch [default: x3d]."),
@@ -126,15 +129,25 @@ def conversion_options(command):
 
 
 def _options(fmt: str, units, up, part_map, schema, x3d_version, skin, smooth_weights, rest_pose, xite_url, name,
-             animation) -> Options:
+             animation, gltf_buffer=DEFAULTS.gltf_buffer) -> Options:
     """The pipeline's Options from the conversion options, after the checks that need several of them."""
     if smooth_weights and skin != "skinned":
         raise click.UsageError("--smooth-weights needs --skin skinned")
     if fmt == "wrl" and x3d_version != WRL_X3D_VERSION:
         raise click.UsageError(".wrl carries H-Anim 1.1 (VRML97): use --x3d-version 3.3")
+    _check_gltf_options(fmt, xite_url, gltf_buffer)
     return Options(units=units, up=up, part_map=part_map, schema=schema, name=name, animation=animation,
                    x3d_version=x3d_version, skin=skin, smooth_weights=smooth_weights, xite_url=xite_url,
-                   rest_pose=rest_pose)
+                   rest_pose=rest_pose, gltf_buffer=gltf_buffer)
+
+
+def _check_gltf_options(fmt: str, xite_url, gltf_buffer: str) -> None:
+    """The options that mean nothing for the encoding: the X_ITE page's script for glTF, and where a
+    .gltf keeps its buffer for any other encoding."""
+    if fmt in GLTF_FORMATS and xite_url is not None:
+        raise click.UsageError(f"--xite-url is for .html pages; .{fmt} is glTF, which loads no X_ITE")
+    if gltf_buffer != DEFAULTS.gltf_buffer and fmt != "gltf":
+        raise click.UsageError(f"--gltf-buffer {gltf_buffer} is for .gltf output, not .{fmt}")
 
 
 @main.command(epilog="""\b
@@ -158,7 +171,8 @@ def convert(source, target, report, preview, verbose, quiet, progress, output_fo
     """Convert IN.obj into the H-Anim humanoid OUT.x3d, checked before it is written.
 
     OUT's extension picks the encoding: .x3d XML, .x3dv ClassicVRML, .wrl VRML97 with the
-    H-Anim 1.1 PROTOs, .x3dj or .json X3D JSON, .html a page that shows it in X_ITE.
+    H-Anim 1.1 PROTOs, .x3dj or .json X3D JSON, .html a page that shows it in X_ITE;
+    .glb or .gltf glTF 2.0, a skinned figure for Blender, three.js and game engines.
     IN - reads standard input; OUT - writes standard output (in --format, default x3d), and only
     once the whole document is made and valid.
     """
@@ -168,6 +182,9 @@ def convert(source, target, report, preview, verbose, quiet, progress, output_fo
     fmt = (output_format or DEFAULT_FORMAT) if target == "-" else encoding_of(target)
     if target != "-" and output_format and output_format != fmt:
         raise click.UsageError(f"--format {output_format} disagrees with OUT's extension .{fmt}")
+    if target == "-" and settings.get("gltf_buffer") != DEFAULTS.gltf_buffer:
+        raise click.UsageError(f"--gltf-buffer {settings['gltf_buffer']} writes NAME.bin beside OUT: "
+                               "give OUT a file name, not -")
     _require_piped_stdin(source)
     options = _options(fmt, **settings)
     if progress is None:

@@ -18,7 +18,7 @@ from typing import Callable, Iterator
 from . import formats
 from .errors import ConversionError
 from .options import Options
-from .pipeline import Result, check_writable, convert
+from .pipeline import Result, check_writable, convert, output_settings
 
 STDIO = "-"  # as a file name: standard input or standard output
 STDIN_NAME = "<stdin>"  # what messages call standard input
@@ -52,8 +52,7 @@ def run_conversion(source: str, target: str, options: Options, fmt: str = "x3d",
     with readable(source) as path:
         if target == STDIO:
             result = convert(path, None, options, progress)
-            encode = formats.ENCODERS[f".{fmt}"]
-            data = encode(result.tree, xite_url=options.xite_url)
+            (data,) = formats.output_files(fmt, result, STDIO, **output_settings(options)).values()
         else:
             result = convert(path, target, options, progress)
         _write_extras(result, extras, source, target)

@@ -166,9 +166,9 @@ def _merge_unknown_groups(mesh, face_code, group_code, names, warnings) -> np.nd
         target = int(np.bincount(owner_code[nearest]).argmax())
         face_code[faces] = target
         name = shorten(" ".join(mesh.group_names[group]))
-        warnings.append(
-            f"unknown group '{name}' (line {mesh.group_lines[group]}): its {len(faces)} faces join {names[target]}"
-        )
+        line = mesh.group_lines[group]
+        where = f" (line {line})" if line is not None else ""  # a glTF input's groups have no lines
+        warnings.append(f"unknown group '{name}'{where}: its {len(faces)} faces join {names[target]}")
     return face_code
 
 

@@ -14,9 +14,12 @@ X3D_VERSIONS = ("3.3", "4.0")  # 3.3: H-Anim 1.0 names; 4.0: HAnim 2.0 names
 SKINS = ("segments", "skinned")  # a rigid mesh per segment, or one skin weighted to the joints
 REST_POSES = ("as-is", "hanim", "tpose")  # as modelled, H-Anim's default position, arms out level
 ANIMATIONS = ("salute", "none")  # the built-in motions; any other value names a keyframe file
-FORMATS = ("x3d", "x3dv", "wrl", "x3dj", "json", "html")  # output encodings, by file extension
+FORMATS = ("x3d", "x3dv", "wrl", "x3dj", "json", "html", "glb", "gltf")  # output encodings, by file extension
 UNITS = ("auto", "m", "dm", "cm", "mm", "in", "pnu")  # auto: the unit that makes a person's height
 UP_AXES = ("y", "z")  # the OBJ's up axis
+# glTF 2.0 output
+GLTF_FORMATS = ("glb", "gltf")  # of FORMATS, the glTF encodings: the humanoid for Blender, three.js, game engines
+GLTF_BUFFERS = ("embedded", "external")  # a .gltf's binary data: a data URI inside it, or NAME.bin beside it
 SCHEMA_URL = "https://www.web3d.org/specifications/"  # where `schema fetch` finds the official X3D schemas
 
 
@@ -35,3 +38,4 @@ class Options:
     smooth_weights: bool = False  # with skinned, blend the weights across the seams
     xite_url: str | None = None  # the X_ITE script an .html page loads (default: its public CDN)
     rest_pose: str = REST_POSES[0]
+    gltf_buffer: str = GLTF_BUFFERS[0]  # where a .gltf keeps its binary data

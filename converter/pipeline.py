@@ -30,7 +30,8 @@ from .scene import ELEMENTS, X3D_VERSIONS, with_motion, x3d_document
 from .units import to_metres
 from .validate import Report, load_schema, schema_file, validate
 
-__all__ = ["Options", "Result", "STAGES", "build", "check_writable", "convert", "write_atomically"]
+__all__ = ["Options", "Result", "STAGES", "build", "check_writable", "convert", "output_settings", "write_atomically",
+           "write_files_atomically"]
 
 FILE_MODE = 0o666  # an output's permissions, less the umask, as open() gives a new file
 
@@ -75,7 +76,7 @@ class _Clock:
 
 def convert(source: str | Path, target: str | Path | None, options: Options | None = None,
             progress: Callable[[str], None] | None = None) -> Result:
-    """Convert one OBJ file to an X3D file; with target None, only build and check the document.
+    """Convert one OBJ file to an X3D (or glTF) file; with target None, only build and check the document.
 
     ``progress`` is called with each stage's name (STAGES) as it starts.
     """
@@ -84,6 +85,10 @@ def convert(source: str | Path, target: str | Path | None, options: Options | No
     if target is not None:
         check_writable(target)
     encode = _encoder(target) if target is not None else None
+    if encode is not None:
+        fmt, name = formats.encoding_of(target), Path(target).name
+        for companion in formats.companion_files(fmt, name, **output_settings(options)):  # a .gltf's NAME.bin
+            check_writable(Path(target).with_name(companion))
     schema_path = schema_file(options.x3d_version, options.schema)
     schema_loader = _Background(load_schema, schema_path, ELEMENTS) if schema_path else None
     result = build(source, options, clock)
@@ -97,7 +102,7 @@ def convert(source: str | Path, target: str | Path | None, options: Options | No
         raise ConversionError(f"the X3D document fails validation: {first}{more}", str(target or source))
     if encode is not None:
         clock.start("save")
-        write_atomically(target, encode(result.tree, xite_url=options.xite_url))
+        write_files_atomically(target, formats.output_files(fmt, result, name, **output_settings(options)))
     clock.stop()
     return result
 
@@ -170,7 +175,34 @@ def check_writable(target: str | Path) -> None:
 
 def write_atomically(target: str | Path, data: bytes) -> None:
     """Write to a temporary file beside the target, then rename it: never a partial file."""
+    write_files_atomically(target, {Path(target).name: data})
+
+
+def output_settings(options: Options) -> dict:
+    """The options the encoders take (formats.output_files)."""
+    return {"xite_url": options.xite_url, "gltf_buffer": options.gltf_buffer}
+
+
+def write_files_atomically(target: str | Path, files: dict[str, bytes]) -> None:
+    """Write the output and the files beside it ({file name: bytes}, the output's own name among
+    them), each to a temporary file first, then renamed, the output last: a failure leaves none."""
     path = Path(target)
+    temporaries, renamed = [], []
+    try:
+        for name, data in files.items():
+            temporaries.append((_temporary_copy(path.with_name(name), data), path.with_name(name)))
+        for temporary, final in sorted(temporaries, key=lambda pair: pair[1] == path):
+            os.replace(temporary, final)
+            renamed.append(final)
+    except BaseException as e:
+        _discard([t for t, _ in temporaries] + [r for r in renamed if r != path])
+        if isinstance(e, OSError):
+            raise ConversionError(f"cannot write the output: {e.strerror}", str(path)) from None
+        raise
+
+
+def _temporary_copy(path: Path, data: bytes) -> str:
+    """data in a new temporary file beside path, with a new file's permissions; its name."""
     folder = path.parent if str(path.parent) else Path(".")
     try:
         handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
@@ -182,13 +214,18 @@ def write_atomically(target: str | Path, data: bytes) -> None:
         umask = os.umask(0)
         os.umask(umask)
         os.chmod(temporary, FILE_MODE & ~umask)
-        os.replace(temporary, path)
     except BaseException as e:
-        if os.path.exists(temporary):
-            os.unlink(temporary)
+        _discard([temporary])
         if isinstance(e, OSError):
             raise ConversionError(f"cannot write the output: {e.strerror}", str(path)) from None
         raise
+    return temporary
+
+
+def _discard(paths) -> None:
+    for path in paths:
+        if os.path.exists(path):
+            os.unlink(path)
 
 
 class _Background:
