@@ -1,5 +1,6 @@
 """Shared fixtures: the reference material in ../shared, and the official X3D schemas; and the
-markers browser and shared, and slow for the tests run on every shared figure (pyproject.toml).
+markers browser and shared, gltf (with browser) for the tests in glTF's tools, and slow for the
+tests run on every shared figure (pyproject.toml).
 
 Tests that need ../shared skip when it is absent (a user's fresh clone), all with one reason
 summed up in one line, and fail instead under CI=true, so CI can never skip them silently.
@@ -24,6 +25,7 @@ SHARED_ABSENT = f"{SHARED} is absent: the shared reference material (real figure
 
 PLACEHOLDER = "<no shared models>"  # shared_models() without ../shared: its tests skip
 BROWSER_FIXTURES = {"browsers", "browsers_present"}  # test_browser.py's: Castle Game Engine, X_ITE in Chromium
+GLTF_FIXTURES = {"tools", "gltf_tools"}  # test_gltf_tools.py's: the glTF-Validator, three.js and Blender
 SHARED_FIXTURES = {"xsd33", "schema_dir"}
 USES_SHARED = re.compile(r"require_shared|shared_figure|shared_models|korean_models|\bSHARED\b|[\"']shared[\"']")
 
@@ -108,6 +110,9 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         names = set(item.fixturenames)
         if names & BROWSER_FIXTURES:
+            item.add_marker(pytest.mark.browser)
+        if names & GLTF_FIXTURES:  # external tools, like the browsers: out of the quick loop with them
+            item.add_marker(pytest.mark.gltf)
             item.add_marker(pytest.mark.browser)
         over_shared_figures = any(value.split("-", 1)[0] in _shared_names() for value in _parameters(item))
         if over_shared_figures or names & SHARED_FIXTURES or _mentions_shared(item):
