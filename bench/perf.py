@@ -8,7 +8,8 @@ The big figures are the MakeHuman figure of ../shared/models with every part sub
 - whole process: `poser2hanim BIG.obj OUT.x3d --schema ...` (validation against the official
   XSD included) and `python -c "trimesh.load(BIG.obj, process=False, force='mesh')"`, run
   alternately, each in a fresh process; wall time and peak RSS, and their ratios;
-- stage by stage, in this process: wall time and the peak RSS reached by the end of each stage.
+- stage by stage, in this process: wall time and the peak RSS reached by the end of each stage;
+  and the glTF encoding of the same humanoid (glb), outside the total.
 
 These machines are noisy: only the ratios within one run mean much.
 """
@@ -22,6 +23,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import trimesh
@@ -122,6 +124,10 @@ def stages(path: Path, target: Path) -> list[tuple[str, float, float]]:
     report = validate(tree, schema, humanoid=humanoid)
     assert report.ok, report.problems[:3]
     mark("validate")
+    result = SimpleNamespace(humanoid=humanoid, motion=motion, figure=figure, tree=tree)
+    glb = formats.output_files("glb", result, target.with_suffix(".glb").name)
+    target.with_suffix(".glb").write_bytes(glb[target.with_suffix(".glb").name])
+    mark("glb")  # instead of write: the same humanoid as glTF (formats/gltf.py, pygltflib)
     return rows
 
 
@@ -177,7 +183,7 @@ def stage_table(path: str) -> int:
     """Stage timings in a fresh process, so that the peak RSS is this figure's alone."""
     runtime.tune_memory()  # as the command does
     rows = stages(Path(path), Path(path).with_suffix(".stages.x3d"))
-    total = sum(seconds for _, seconds, _ in rows)
+    total = sum(seconds for name, seconds, _ in rows if name != "glb")
     for name, seconds, rss in rows:
         print(f"{name:10s} {seconds:8.2f} {seconds / total:6.0%} {rss:13.0f}")
     print(f"{'total':10s} {total:8.2f}")

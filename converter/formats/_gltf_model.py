@@ -13,7 +13,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..animate.collision import vertex_normals
 from ..constants import tol
 from ..geometry import fan_corners
 from ..kinematics import axis_angle
@@ -158,8 +157,11 @@ def _piece(geometry: Geometry, joints: np.ndarray, weights: np.ndarray, faces: n
     starts = np.cumsum(sizes) - sizes
     corners = fan_corners(starts, sizes)
     triangle_faces = faces[np.repeat(np.arange(len(sizes)), np.maximum(sizes - 2, 0))]
-    first, vertex_of_corner = _distinct_corners(columns)
-    point = coords[first]
+    if len(columns) == 1:  # nothing but positions: the vertices are the points
+        first, vertex_of_corner, point = None, coords, np.arange(len(geometry.points))
+    else:
+        first, vertex_of_corner = _distinct_corners(columns)
+        point = coords[first]
     triangles = vertex_of_corner[corners]
     computed = lambda: vertex_normals(geometry.points, coords[corners])[point]  # noqa: E731
     normals = geometry.normals[columns[1][first]] if geometry.normals is not None else computed()
@@ -169,6 +171,14 @@ def _piece(geometry: Geometry, joints: np.ndarray, weights: np.ndarray, faces: n
         texcoords = np.c_[uv[:, 0], 1.0 - uv[:, 1]]  # glTF's v runs down from the top, OBJ's and X3D's up
     return _Piece(geometry.points[point], _unit_normals(normals, computed), texcoords, joints[point], weights[point],
                   triangles, triangle_faces)
+
+
+def vertex_normals(points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """Area-weighted vertex normals of triangles, as their winding faces (not yet unit)."""
+    a, b, c = triangles.T
+    face = np.cross(points[b] - points[a], points[c] - points[a])
+    corners = triangles.T.ravel()
+    return np.stack([np.bincount(corners, np.tile(face[:, k], 3), minlength=len(points)) for k in range(3)], axis=1)
 
 
 def _polygons(index: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -183,16 +193,13 @@ def _polygons(index: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def _distinct_corners(columns: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
     """Corners that share every index are one vertex: the first corner of each vertex, and each
     corner's vertex."""
-    if len(columns) == 1:
-        keys = columns[0]
+    spans = [int(c.max(initial=0)) + 1 for c in columns]
+    if np.prod(np.array(spans, dtype=float)) < 2.0 ** 62:
+        keys = columns[0].copy()
+        for column, span in zip(columns[1:], spans[1:]):
+            keys = keys * span + column
     else:
-        spans = [int(c.max(initial=0)) + 1 for c in columns]
-        if np.prod(np.array(spans, dtype=float)) < 2.0 ** 62:
-            keys = columns[0].copy()
-            for column, span in zip(columns[1:], spans[1:]):
-                keys = keys * span + column
-        else:
-            keys = np.unique(np.stack(columns, axis=1), axis=0, return_inverse=True)[1].ravel()
+        keys = np.unique(np.stack(columns, axis=1), axis=0, return_inverse=True)[1].ravel()
     _, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
     return first, inverse.ravel()
 
