@@ -32,7 +32,9 @@ SHORT, INT = 5123, 5125  # glTF's unsigned short and unsigned int
 KEYS = {"name": "wave", "cycleInterval": 2.0, "loop": True, "joints": {
     "r_shoulder": [[0, {"euler": [0, 0, 0]}], [1, {"euler": [0, 0, -80]}], [2, {"euler": [0, 0, 0]}]],
     "r_elbow": [[0, {"axis_angle": [0, 0, 1, 0]}], [0.5, {"axis_angle": [1, 0, 0, 1.2]}],
-                [0.5, {"axis_angle": [1, 0, 0, 0.6]}], [2, {"axis_angle": [0, 0, 1, 0]}]]}}  # a step at 0.5 s
+                [0.5, {"axis_angle": [1, 0, 0, 0.6]}], [2, {"axis_angle": [0, 0, 1, 0]}]],  # a step at 0.5 s
+    # across the half turn: the shortest arc from the first key to the second is 0.28 rad, through pi
+    "l_elbow": [[0, {"axis_angle": [1, 0, 0, 3.0]}], [1, {"axis_angle": [-1, 0, 0, 3.0]}]]}}
 
 
 def cases() -> dict[str, tuple[str, dict]]:
@@ -190,6 +192,7 @@ def test_animation_is_the_x3d_motion(converted, name):
         inner_values = values[int(held[0]):len(values) - int(held[-1])]
         for q, row in zip(inner_values, rows):
             assert np.abs(quaternion_matrix(q) - rotation_matrix(row)).max() < 1e-5
+        assert (np.einsum("ij,ij->i", values[1:], values[:-1]) >= 0).all(), "each key on the shortest arc"
     assert animation["extras"] == {"loop": True, "cycleInterval": cycle}
 
 
