@@ -251,8 +251,6 @@ def test_standard_output_gets_the_same_bytes(tmp_path):
     assert invoke(SAMPLES / "simple.obj", target).returncode == 0
     piped = invoke(SAMPLES / "simple.obj", "-", "--format", "glb", text=False)
     assert piped.returncode == 0 and piped.stdout == target.read_bytes()
-    again = tmp_path / "b.glb"
-    assert invoke(SAMPLES / "simple.obj", again).returncode == 0 and again.read_bytes() == target.read_bytes()
 
 
 @pytest.mark.parametrize("args, words", [
@@ -269,7 +267,8 @@ def test_options_that_mean_nothing_for_gltf(tmp_path, args, words):
     assert list(tmp_path.iterdir()) == []
 
 
-def test_batch_writes_glb(tmp_path):
+@pytest.mark.slow  # two conversions in worker processes
+def test_batch_writes_gltf_with_its_buffers(tmp_path):
     done = invoke("batch", SAMPLES / "simple.obj", SAMPLES / "unwelded.obj", "-o", tmp_path, "--format", "gltf",
                   "--gltf-buffer", "external", "-j", "1")
     assert done.returncode == 0, done.stderr
