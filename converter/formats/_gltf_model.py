@@ -250,8 +250,7 @@ def _materials(figure: Figure, triangle_faces: np.ndarray) -> tuple[list[str], n
     """The materials' names and each triangle's: the OBJ's usemtl names, and the default for faces
     without one (or for every face, when the OBJ names none)."""
     mesh = figure.mesh
-    face_material = getattr(mesh, "face_material", None)
-    names = list(getattr(mesh, "material_names", None) or [])
+    face_material, names = mesh.face_material, list(mesh.material_names)
     if face_material is None or not names:
         return [DEFAULT_MATERIAL], np.zeros(len(triangle_faces), dtype=np.int64)
     chosen = face_material[triangle_faces].astype(np.int64)
