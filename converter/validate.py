@@ -2,6 +2,9 @@
 
 Documents are parsed without expanding entities, without a DTD and without
 network access, so a hostile file can neither read local files nor call out.
+The ClassicVRML, VRML97 and JSON encodings are read back into the XML encoding's
+tree (formats.SCENE_READERS) and checked by the same H-Anim rules; the XSD is the
+XML encoding's, and does not apply to them.
 """
 
 from __future__ import annotations
@@ -16,18 +19,23 @@ from pathlib import Path
 import numpy as np
 from lxml import etree
 
-from . import tables
+from . import formats, tables
 from .errors import ConversionError
+from .formats import x3d
 from .model import MAX_INFLUENCES, Geometry, Humanoid, Skin
 
 SCHEMA_ENV = "POSER2HANIM_SCHEMA_DIR"
 BOUNDS_MARGIN = 0.05  # joints may lie this fraction of the figure's size outside its geometry
+NO_SCHEMA = "no X3D schema found (run `poser2hanim schema fetch`, or give --schema DIR)"
+XML = "XML"  # the encoding the X3D XML Schema is written for
+STDIN = "-"
 
 
 @dataclass
 class Problem:
     message: str
     line: int | None = None
+    warning: bool = False  # a doubt, not a broken rule: it does not fail the document
 
     def __str__(self) -> str:
         return f"line {self.line}: {self.message}" if self.line else self.message
@@ -39,23 +47,27 @@ class Report:
     problems: list[Problem] = dataclasses.field(default_factory=list)
     schema: str | None = None
     joints: int = 0
+    warnings: list[Problem] = dataclasses.field(default_factory=list)
+    encoding: str = XML
 
     @property
     def ok(self) -> bool:
         return not self.problems
 
+    @property
+    def checked(self) -> str:
+        """What the document was checked by, besides the H-Anim rules."""
+        if self.schema:
+            return f"X3D schema {os.path.basename(self.schema)}"
+        return NO_SCHEMA if self.encoding == XML else f"the X3D XML Schema does not apply to {self.encoding}"
 
-def safe_parser() -> etree.XMLParser:
-    return etree.XMLParser(resolve_entities=False, no_network=True, load_dtd=False, huge_tree=True)
+
+class Uncheckable(ConversionError):
+    """A file in a form that cannot be checked at all (a web page): a usage error, not a failed check."""
 
 
-def parse_document(path: str | Path) -> etree._ElementTree:
-    try:
-        return etree.parse(str(path), safe_parser())
-    except OSError as e:
-        raise ConversionError(f"cannot read: {e}", str(path)) from None
-    except etree.XMLSyntaxError as e:
-        raise ConversionError(f"not well-formed XML: {e.msg}", str(path), e.lineno) from None
+safe_parser = x3d.safe_parser
+parse_document = x3d.read
 
 
 # The official schemas
@@ -67,13 +79,19 @@ def cache_dir() -> Path:
 
 
 def schema_file(x3d_version: str, explicit: str | Path | None = None) -> Path | None:
-    """The X3D XSD to use: an explicit file or folder, else $POSER2HANIM_SCHEMA_DIR, else the cache."""
+    """The X3D XSD to use: an explicit file or folder, else $POSER2HANIM_SCHEMA_DIR, else the cache;
+    an explicit file must be the schema of x3d_version."""
     name = f"x3d-{x3d_version}.xsd"
     if explicit:
         given = Path(explicit)
         path = given / name if given.is_dir() else given
         if not path.is_file():
             raise ConversionError(f"no {name} here", str(given))
+        version = schema_version(path)
+        if version is not None and version != x3d_version:
+            raise ConversionError(f"the schema's version does not match the document's: {path.name} is for X3D "
+                                  f"{version}, the document is X3D {x3d_version}; give --schema {name}, or the folder "
+                                  "that holds it", str(path))
         return path
     for folder in (os.environ.get(SCHEMA_ENV), cache_dir()):
         if folder and (Path(folder) / name).is_file():
@@ -82,6 +100,17 @@ def schema_file(x3d_version: str, explicit: str | Path | None = None) -> Path | 
 
 
 _XS = "{http://www.w3.org/2001/XMLSchema}"
+HEAD_BYTES = 64  # enough of a document's start to tell its encoding
+
+
+def schema_version(path: Path) -> str | None:
+    """The X3D version an XSD declares on its xs:schema element, or None."""
+    try:
+        for _, element in etree.iterparse(str(path), events=("start",), no_network=True, resolve_entities=False):
+            return element.get("version") if element.tag == f"{_XS}schema" else None
+    except (etree.XMLSyntaxError, OSError):
+        return None
+    return None
 
 
 @dataclass(frozen=True)
@@ -419,7 +448,8 @@ def _check_centres(humanoid, joints: list, bounds: np.ndarray | None) -> list[Pr
         if centre is None or len(centre) != 3 or not np.isfinite(centre).all():
             problems.append(Problem(f"joint {joint.get('name')} has no finite centre", _line(joint)))
         elif bounds is not None and ((centre < bounds[0]).any() or (centre > bounds[1]).any()):
-            problems.append(Problem(f"joint {joint.get('name')} lies outside the figure", _line(joint)))
+            # a heuristic of this checker's, not a rule of H-Anim's: a doubt, not a failure
+            problems.append(Problem(f"joint {joint.get('name')} lies outside the figure", _line(joint), warning=True))
     return problems
 
 
@@ -477,13 +507,28 @@ def validate(tree: etree._ElementTree, schema: Schema | None = None, source: str
     if schema is not None:
         problems += check_schema(tree, schema, shorten_arrays=humanoid is not None)
     joints = sum(1 for e in tree.getroot().iter("HAnimJoint") if e.get("USE") is None)
-    return Report(source=source, problems=problems, joints=joints)
+    return Report(source=source, problems=[p for p in problems if not p.warning], joints=joints,
+                  warnings=[p for p in problems if p.warning])
 
 
 def validate_file(path: str | Path, schema_path: str | Path | None = None) -> Report:
-    tree = parse_document(path)
+    """Check a file ('-': standard input) in any encoding the converter writes; an Uncheckable
+    error for a form that holds no document to check (an .html page)."""
+    from .jobs import STDIN_NAME, readable
+
+    with readable(str(path)) as readable_path:
+        with open(readable_path, "rb") as f:
+            head = f.read(HEAD_BYTES)
+        suffix = formats.scene_suffix(str(path) if str(path) != STDIN else "", head) or ".x3d"
+        read = formats.SCENE_READERS.get(suffix)
+        if read is None:
+            raise Uncheckable(f"cannot check {suffix} files: a web page shows the scene but is no X3D document; "
+                              "validate the .x3d (or .x3dv, .x3dj) it was made from", str(path))
+        tree = read(readable_path)
+    label = STDIN_NAME if str(path) == STDIN else str(path)
+    encoding = formats.SCENE_ENCODINGS[suffix]
     version = tree.getroot().get("version", "")
-    found = schema_file(version, schema_path) if version in ("3.3", "4.0") else None
-    report = validate(tree, load_schema(found, document_elements(tree.getroot())) if found else None, str(path))
-    report.schema = str(found) if found else None
+    found = schema_file(version, schema_path) if encoding == XML and version in ("3.3", "4.0") else None
+    report = validate(tree, load_schema(found, document_elements(tree.getroot())) if found else None, label)
+    report.schema, report.encoding = (str(found) if found else None), encoding
     return report

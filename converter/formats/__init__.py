@@ -19,6 +19,19 @@ READERS: dict[str, Callable] = {
     ".obj.gz": obj.read,
 }
 
+# Readers of the X3D encodings back into the XML encoding's tree, for validation; and what each is called
+SCENE_READERS: dict[str, Callable] = {
+    ".x3d": x3d.read,
+    ".x3dv": x3dv.read,
+    ".wrl": wrl.read,
+    ".x3dj": x3dj.read,
+    ".json": x3dj.read,
+}
+SCENE_ENCODINGS = {".x3d": "XML", ".x3dv": "ClassicVRML", ".wrl": "VRML97", ".x3dj": "JSON", ".json": "JSON"}
+# the first bytes of a document in each encoding, for one whose name says nothing (standard input)
+SCENE_SIGNATURES = ((b"#X3D", ".x3dv"), (b"#VRML", ".wrl"), (b"{", ".x3dj"), (b"<!DOCTYPE html", ".html"),
+                    (b"<html", ".html"), (b"<", ".x3d"))
+
 ENCODERS: dict[str, Callable] = {
     ".x3d": x3d.encode,
     ".x3dv": x3dv.encode,
@@ -58,3 +71,19 @@ def reader_for(path: str | Path) -> Callable | None:
 def encoder_for(path: str | Path) -> Callable | None:
     suffix = _suffix(path, ENCODERS)
     return ENCODERS[suffix] if suffix else None
+
+
+def scene_suffix(path: str | Path, head: bytes = b"") -> str | None:
+    """The encoding of an X3D document by its name (.x3d, .x3dv, .wrl, .x3dj, .json, .html), else
+    by its first bytes; None when neither tells."""
+    suffix = _suffix(path, {**SCENE_READERS, **ENCODERS})
+    if suffix is not None:
+        return suffix
+    start = head.lstrip(b"\xef\xbb\xbf \t\r\n")
+    return next((s for signature, s in SCENE_SIGNATURES if start[:len(signature)].lower() == signature.lower()), None)
+
+
+def scene_reader_for(path: str | Path) -> Callable | None:
+    """The reader that turns a document of this name into the XML encoding's tree, or None."""
+    suffix = _suffix(path, SCENE_READERS)
+    return SCENE_READERS[suffix] if suffix else None

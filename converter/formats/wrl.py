@@ -5,7 +5,8 @@ it uses, then holds the X3D scene with each node and field under its VRML97 name
 becomes Humanoid and its skeleton field humanoidBody, joints and sites take their H-Anim 1.1 names
 (humanoid_root is HumanoidRoot), and fields VRML97 lacks are left out and listed in a comment. The
 X3D head becomes WorldInfo info strings. The tree must be X3D 3.3 with an H-Anim 1.0 humanoid, whose
-joints are those of H-Anim 1.1; X3D 4.0 carries HAnim 2.0, which VRML97 has no form for.
+joints are those of H-Anim 1.1; X3D 4.0 carries HAnim 2.0, which VRML97 has no form for. read() turns
+such a file back into the X3D 3.3 tree.
 """
 
 from __future__ import annotations
@@ -15,10 +16,14 @@ from lxml import etree
 from .. import tables
 from ..errors import ConversionError
 from . import _classic as classic
+from . import _classic_reader as reading
 from . import _typed as typed
 from ._typed import Field
 
 HANIM_VERSION = "1.1"  # what an H-Anim 1.1 Humanoid's version field says
+HEADER = "#VRML V2.0"
+WHAT = "VRML97"
+X3D_VERSION, X3D_HANIM, PROFILE = "3.3", "1.0", "Immersive"  # the scene a .wrl is read back into
 RENAMED = ("HAnimJoint", "HAnimSite")  # the node types whose names H-Anim 1.1 spells differently
 
 
@@ -30,7 +35,7 @@ def encode(tree: etree._ElementTree, **settings) -> bytes:
     dialect = VRML97(root)
     body = classic.nodes(children, dialect)
     routes = classic.route_statements(scene, dialect) if scene is not None else []
-    chunks = ["#VRML V2.0 utf8\n", *comments(root, dialect), "\n", *protos(root, dialect), *body]
+    chunks = [f"{HEADER} utf8\n", *comments(root, dialect), "\n", *protos(root, dialect), *body]
     chunks += ["\n", *routes] if routes else []
     return "".join(chunks).encode("utf-8")
 
@@ -137,3 +142,49 @@ def protos(root: etree._Element, dialect: VRML97) -> list[str]:
     """The H-Anim 1.1 PROTO declarations of the node types the scene uses."""
     used = {tables.x3d_nodes()[e.tag].vrml97 for e in root.iter() if isinstance(e.tag, str) and typed.is_node(e)}
     return [text + "\n" for name, text in tables.hanim_protos().items() if name in used]
+
+
+class FromVRML97(reading.Names):
+    """VRML97 and H-Anim 1.1 node types and fields under their X3D names, from the tables' vrml97 columns."""
+
+    def __init__(self):
+        self.types = {n.vrml97: n.name for n in tables.x3d_nodes().values() if n.vrml97}
+        self.fields = {node: {f.vrml97: f.name for f in fields.values() if f.vrml97}
+                       for node, fields in tables.x3d_field_types().items()}
+
+    def node_type(self, name: str) -> str:
+        return self.types.get(name, name)
+
+    def field(self, node_type: str, name: str) -> str:
+        return self.fields.get(node_type, {}).get(name, name)
+
+
+def read(path) -> etree._ElementTree:
+    """A .wrl file as the X3D 3.3 tree it was written from: the H-Anim 1.1 PROTO instances as HAnim
+    nodes, joints and sites under their H-Anim 1.0 names and DEFs, the humanoid's version 1.0."""
+    source = str(path)
+    text = reading.read_text(reading.file_bytes(path), source, WHAT)
+    if not text.startswith(HEADER):
+        raise ConversionError(f"not {WHAT}: the first line is not '{HEADER} utf8'", source, 1)
+    tree, _, scene = reading.x3d_tree(X3D_VERSION, PROFILE)
+    reading.Reader(text, source, FromVRML97(), WHAT).statements(scene, None)
+    in_hanim_1_0(tree.getroot())
+    return tree
+
+
+def in_hanim_1_0(root: etree._Element) -> None:
+    """Joint and site names, their DEFs (and the USEs and ROUTEs of those) and the humanoids'
+    version as X3D 3.3 has them: def_renames, undone."""
+    standard = tables.standard(X3D_HANIM)
+    back = {vrml: name for name, vrml in standard.vrml97_names.items()}
+    renames = def_renames(root, back)
+    for element in root.iter():
+        if not isinstance(element.tag, str):
+            continue
+        if element.tag in RENAMED and element.get("name") in back:
+            element.set("name", back[element.get("name")])
+        if element.tag == "HAnimHumanoid" and element.get("version") == HANIM_VERSION:
+            element.set("version", X3D_HANIM)
+        for key in ("DEF", "USE", "fromNode", "toNode"):
+            if element.get(key) in renames:
+                element.set(key, renames[element.get(key)])

@@ -16,7 +16,9 @@ import re
 
 from lxml import etree
 
+from .. import tables
 from ..errors import ConversionError
+from ..x3d_fields import mf_string
 from . import _typed as typed
 from ._typed import Field
 
@@ -136,3 +138,89 @@ def dumps(value: object, depth: int = 0) -> str:
             return json.dumps(value, ensure_ascii=False)
         return "[\n" + ",\n".join(inner + dumps(v, depth + 1) for v in value) + "\n" + pad + "]"
     return json.dumps(value, ensure_ascii=False)
+
+
+NAMESPACES = {"": None, "xsd": "http://www.w3.org/2001/XMLSchema-instance"}  # prefixes of "@" members read
+
+
+class _Number(str):
+    """A JSON number as its text: the XML attribute gets the digits the file has."""
+
+
+def read(path) -> etree._ElementTree:
+    """A .x3dj or .json file as the XML encoding's tree: "@" members as attribute text, "-" members
+    as child elements with their containerField where it is not their type's default, and ROUTEs
+    where they stand."""
+    from ._classic_reader import file_bytes
+
+    source = str(path)
+    try:
+        document = json.loads(file_bytes(path), parse_float=_Number, parse_int=_Number)
+    except (ValueError, UnicodeDecodeError) as e:
+        raise ConversionError(f"not valid JSON: {e}", source, getattr(e, "lineno", None)) from None
+    top = document.get("X3D") if isinstance(document, dict) else None
+    if not isinstance(top, dict):
+        raise ConversionError("not X3D JSON: no top-level \"X3D\" object", source)
+    root = etree.Element("X3D")
+    _attributes(root, top, source)
+    for name, kind in (("head", "head"), ("Scene", "Scene")):
+        if isinstance(top.get(name), dict):
+            part = etree.SubElement(root, kind)
+            if name == "head":
+                for statement, rows in top[name].items():
+                    for row in rows if isinstance(rows, list) else [rows]:
+                        _attributes(etree.SubElement(part, statement), row, source)
+            else:
+                part.extend(_children(top[name].get("-children", []), "children", source))
+    return etree.ElementTree(root)
+
+
+def _element(node_type: str, body: dict, field: str, source: str) -> etree._Element:
+    element = etree.Element(node_type)
+    if not isinstance(body, dict):
+        raise ConversionError(f"not X3D JSON: {node_type} is not an object", source)
+    _attributes(element, body, source)
+    default = tables.x3d_nodes().get(node_type)
+    if node_type != "ROUTE" and (default is None or default.container != field):
+        element.set("containerField", field)
+    for key, value in body.items():
+        if key.startswith("-"):
+            element.extend(_children(value if isinstance(value, list) else [value], key[1:], source))
+    return element
+
+
+def _children(items: list, field: str, source: str) -> list[etree._Element]:
+    out = []
+    for item in items:
+        if not isinstance(item, dict) or len(item) != 1:
+            raise ConversionError(f"not X3D JSON: an item of -{field} is not one {{\"Node\": {{...}}}} object", source)
+        (node_type, body), = item.items()
+        if not node_type.startswith("#"):  # "#comment" entries
+            out.append(_element(node_type, body, field, source))
+    return out
+
+
+def _attributes(element: etree._Element, body: dict, source: str) -> None:
+    for key, value in body.items():
+        if not key.startswith("@"):
+            continue
+        prefix, _, name = key[1:].rpartition(":")
+        if prefix in NAMESPACES:
+            element.set(f"{{{NAMESPACES[prefix]}}}{name}" if prefix else name, _text(value, key, source))
+
+
+def _text(value, key: str, source: str) -> str:
+    """A JSON field value as XML attribute text."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, list):
+        if all(isinstance(v, _Number) for v in value):
+            return " ".join(value)
+        if all(isinstance(v, bool) for v in value):
+            return " ".join("true" if v else "false" for v in value)
+        if all(isinstance(v, str) for v in value):
+            return mf_string(value)
+        raise ConversionError(f"not X3D JSON: {key} mixes numbers, strings and booleans", source)
+    if isinstance(value, str):
+        return str(value)
+    raise ConversionError(f"not X3D JSON: {key} holds {type(value).__name__}", source)

@@ -1,4 +1,4 @@
-"""X3D's ClassicVRML encoding (ISO/IEC 19776-2): the scene tree as .x3dv text.
+"""X3D's ClassicVRML encoding (ISO/IEC 19776-2): the scene tree as .x3dv text, and back.
 
 The header line carries the tree's X3D version; PROFILE, COMPONENT, UNIT and META statements carry
 its head; then the nodes, then the ROUTEs.
@@ -6,13 +6,19 @@ its head; then the nodes, then the ROUTEs.
 
 from __future__ import annotations
 
+import re
+from pathlib import Path
+
 from lxml import etree
 
 from ..errors import ConversionError
 from . import _classic as classic
+from . import _classic_reader as reading
 from . import _typed as typed
 
 HEAD_STATEMENTS = ("component", "unit", "meta")
+HEADER = re.compile(r"#X3D V(\d+\.\d+) utf8\b")
+WHAT = "ClassicVRML"
 
 
 def encode(tree: etree._ElementTree, **settings) -> bytes:
@@ -52,3 +58,16 @@ def head_statement(statement: etree._Element) -> str:
         return f"UNIT {values['category'].text} {values['name'].text} {values['conversionFactor'].text.strip()}\n"
     name, content = values.get("name"), values.get("content")
     return f"META {classic.quote(name.text if name else '')} {classic.quote(content.text if content else '')}\n"
+
+
+def read(path: str | Path) -> etree._ElementTree:
+    """A .x3dv file as the XML encoding's tree (formats._classic_reader), with its header's version
+    and its PROFILE, COMPONENT, UNIT and META statements in the X3D element and its head."""
+    source = str(path)
+    text = reading.read_text(reading.file_bytes(path), source, WHAT)
+    header = HEADER.match(text)
+    if header is None:
+        raise ConversionError(f"not {WHAT}: the first line is not '#X3D V3.3 utf8' (or another version)", source, 1)
+    tree, head, scene = reading.x3d_tree(header.group(1))
+    reading.Reader(text, source, reading.Names(), WHAT).statements(scene, head)
+    return tree
