@@ -85,6 +85,13 @@ class Units:
     metres_per_unit: float
     detected: bool
     height_in_units: float
+    up: str = "y"  # the OBJ's up axis as units.UP_FRAMES names it: y, z, or the one its figure stood along
+    up_how: str = "given"  # given (--up), detected (from the feet to the head), or assumed (y: no head or feet)
+    note: str = ""  # how an auto unit was chosen, and the units that came close (said at -v)
+
+    @property
+    def up_detected(self) -> bool:
+        return self.up_how == "detected"
 
 
 @dataclass

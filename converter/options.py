@@ -16,17 +16,17 @@ REST_POSES = ("as-is", "hanim", "tpose")  # as modelled, H-Anim's default positi
 ANIMATIONS = ("salute", "none")  # the built-in motions; any other value names a keyframe file
 FORMATS = ("x3d", "x3dv", "wrl", "x3dj", "json", "html")  # output encodings, by file extension
 UNITS = ("auto", "m", "dm", "cm", "mm", "in", "pnu")  # auto: the unit that makes a person's height
-UP_AXES = ("y", "z")  # the OBJ's up axis
+UP_AXES = ("y", "z")  # the OBJ's up axis, when given: by default it is the axis the figure stands along
 SCHEMA_URL = "https://www.web3d.org/specifications/"  # where `schema fetch` finds the official X3D schemas
 
 
 @dataclass
 class Options:
-    """The settings of one conversion, each defaulting to its choices' first."""
+    """The settings of one conversion, each defaulting to its choices' first (up: to the figure's own)."""
 
     x3d_version: str = X3D_VERSIONS[0]
     units: str = UNITS[0]
-    up: str = UP_AXES[0]
+    up: str | None = None  # one of UP_AXES; None: the axis the figure stands along from its feet to its head
     part_map: str | Path | None = None  # a TOML or JSON file that extends the Poser part table
     schema: str | Path | None = None  # an X3D XSD file or folder (default: the schema cache)
     name: str | None = None  # the humanoid's name (default: from the file name)

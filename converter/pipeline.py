@@ -91,6 +91,7 @@ def convert(source: str | Path, target: str | Path | None, options: Options | No
     schema = schema_loader.result() if schema_loader else None
     report = validate(result.tree, schema, str(target or source), result.humanoid)
     result.report, result.schema, result.timings = report, schema_path, clock.timings
+    result.warnings += [warning.message for warning in report.warnings]
     if not report.ok:
         first = report.problems[0]
         more = f" (and {len(report.problems) - 1} more)" if len(report.problems) > 1 else ""
