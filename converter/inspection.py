@@ -1,48 +1,68 @@
 """What the converter makes of a figure, before anyone converts it: its parts and their H-Anim
-joints, the groups it does not know, its units and height, the level of articulation, whether
-its seams are welded, and the warnings a conversion would give.
+joints, every group and the part it maps to, its up axis, units and height, the level of
+articulation, whether its seams are welded, the warnings a conversion would give, and a --map
+sketch for the groups it does not know.
 
 The facts come from the pipeline's own stages (pipeline.build), so they are the ones a
-conversion acts on.  The dictionary's keys are a stable interface (`inspect --json`).
+conversion acts on.  The dictionary's keys are a stable interface (`inspect --json`).  A figure
+whose groups name no parts is not an error here: its facts are its groups and the sketch.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import difflib
+import json
 from pathlib import Path
 
 import numpy as np
 from scipy.spatial import cKDTree
 
+from . import formats
 from .extract_joints import WELD_TOLERANCE, seam_r0, standing_height, welded_vertices
 from .jobs import STDIN_NAME, STDIO, readable
-from .map_parts import group_part, part_map, shorten
-from .model import Figure
+from .joint_names import CLOSE
+from .map_parts import PartMap, UnmappedError, group_part, part_map, shorten
+from .model import Figure, Mesh, Units
 from .options import Options
 from .pipeline import build
-from .units import height_text
+from .units import axis_label, axis_name, units_text, up_text
 from .scene import X3D_VERSIONS
 
 HEIGHT_DECIMALS = 9  # of the height in the OBJ's units: the unit's scale, without float noise
+UNKNOWN_PART = "?"  # a --map sketch's part for a group whose name resembles none
 
 
 def inspect_figure(source: str | Path, options: Options | None = None) -> dict:
-    """The figure's facts as plain data (see the module doc); raises ConversionError as convert does."""
+    """The figure's facts as plain data (see the module doc); raises ConversionError as convert does,
+    but for groups that name no parts, whose facts it gives instead."""
     options = options or Options()
+    label = STDIN_NAME if str(source) == STDIO else str(source)
+    mapping = part_map(X3D_VERSIONS[options.x3d_version].hanim, options.part_map)
     with readable(str(source)) as path:
-        result = build(path, dataclasses.replace(options, animation=None))  # no motion: it says nothing here
+        try:
+            result = build(path, dataclasses.replace(options, animation=None))  # no motion: it says nothing here
+        except UnmappedError as e:
+            mesh = (formats.reader_for(path) or formats.READERS[".obj"])(path)
+            groups = group_facts(mesh, mapping)
+            return {"source": label, "error": e.message, "groups": groups,
+                    "unknown_groups": [g for g in groups if g["part"] is None], "map_sketch": map_sketch(groups, mapping)}
     figure, humanoid = result.figure, result.humanoid
     units = figure.units
     seams = seam_welds(figure)
     welded = sum(seam["welded"] for seam in seams.values())
     closed = sum(not seam["welded"] and seam["coincident_vertices"] > 0 for seam in seams.values())
+    groups = group_facts(figure.mesh, mapping)
+    unknown = unknown_groups(figure, X3D_VERSIONS[options.x3d_version].hanim, options.part_map)
     return {
-        "source": STDIN_NAME if str(source) == STDIO else str(source),
+        "source": label,
+        "up": {"axis": axis_label(units.up), "how": units.up_how},
         "units": {
             "name": units.name,
             "detected": units.detected,
             "metres_per_unit": units.metres_per_unit,
             "height_in_units": round(units.height_in_units, HEIGHT_DECIMALS),
+            "note": units.note,
         },
         "height": figure.height,
         "hanim_version": humanoid.version,
@@ -61,11 +81,37 @@ def inspect_figure(source: str | Path, options: Options | None = None) -> dict:
             }
             for part in figure.parts.values()
         ],
-        "unknown_groups": unknown_groups(figure, X3D_VERSIONS[options.x3d_version].hanim, options.part_map),
+        "groups": groups,
+        "unknown_groups": unknown,
+        "map_sketch": map_sketch([g for g in groups if g["part"] is None], mapping),
         "seams": {"count": len(seams), "welded": welded, "coincident": closed, "apart": len(seams) - welded - closed},
         "welded": bool(seams) and welded == len(seams),
         "warnings": list(result.warnings),
     }
+
+
+def group_facts(mesh: Mesh, mapping: PartMap) -> list[dict]:
+    """Every group with faces: its name, first line, face count, and the part its name maps to (or None)."""
+    counts = np.bincount(mesh.face_group, minlength=len(mesh.group_names))
+    return [{"group": shorten(" ".join(tokens)), "line": mesh.group_lines[index], "faces": int(counts[index]),
+             "part": group_part(tokens, mapping)[0]}
+            for index, tokens in enumerate(mesh.group_names) if counts[index]]
+
+
+def map_sketch(unknown: list[dict], mapping: PartMap) -> str:
+    """A --map file (TOML) for the unknown groups: each an alias of the part its name resembles most,
+    or of "?" to fill in; '' when every group is known."""
+    if not unknown:
+        return ""
+    known = {name.lower(): mapping.canonical(name) for name in (*mapping.parts, *mapping.aliases)}
+    lines = ["# poser2hanim --map sketch: give each group the Poser part it is, then convert with --map FILE",
+             "# parts: " + ", ".join(mapping.parts), "[aliases]"]
+    for group in unknown:
+        close = difflib.get_close_matches(group["group"].lower(), list(known), n=1, cutoff=CLOSE)
+        part = known[close[0]] if close else UNKNOWN_PART
+        note = "  # a guess from the name: check it" if close else ""
+        lines.append(f"{json.dumps(group['group'])} = {json.dumps(part)}{note}")
+    return "\n".join(lines) + "\n"
 
 
 def seam_welds(figure: Figure) -> dict[str, dict]:
@@ -114,13 +160,17 @@ def unknown_groups(figure: Figure, hanim_version: str, overrides: str | Path | N
 
 def format_text(facts: dict) -> str:
     """The facts for a person to read."""
+    if "error" in facts:
+        return _groups_text(facts)
     units = facts["units"]
-    how = "detected" if units["detected"] else "given"
+    found = Units(units["name"], units["metres_per_unit"], units["detected"], units["height_in_units"],
+                  axis_name(facts["up"]["axis"]), facts["up"]["how"], units["note"])
     seams = facts["seams"]
     lines = [
         f"{facts['source']}: {len(facts['parts'])} parts, {facts['joints']} joints, "
         f"H-Anim {facts['hanim_version']}, LOA {facts['loa']}",
-        f"units: {units['name']} ({how}), height {height_text(units['name'], units['height_in_units'], facts['height'])}",
+        f"up: {up_text(found)}",
+        f"units: {units_text(found, facts['height'])}",
         f"seams: {seams['welded']} of {seams['count']} welded, {seams['coincident']} closed by coincident vertices, "
         f"{seams['apart']} apart" + (" (welded)" if facts["welded"] else ""),
         "parts:",
@@ -131,10 +181,25 @@ def format_text(facts: dict) -> str:
         lines.append(f"  {part['part']:<{width}}  -> {part['joint']:<{joint_width}}  {_seam_text(part['seam'])}")
     lines.append("unknown groups: " + ("none" if not facts["unknown_groups"] else ""))
     for group in facts["unknown_groups"]:
-        lines.append(f"  '{group['group']}' (line {group['line']}, {group['faces']} faces) joins {group['joined']}")
+        lines.append(f"  '{group['group']}' (line {group['line']}, {faces_text(group['faces'])}) joins {group['joined']}")
     lines.append("warnings: " + ("none" if not facts["warnings"] else ""))
     lines += [f"  {warning}" for warning in facts["warnings"]]
+    if facts["map_sketch"]:
+        lines += ["--map sketch (TOML):", facts["map_sketch"].rstrip("\n")]
     return "\n".join(lines) + "\n"
+
+
+def _groups_text(facts: dict) -> str:
+    """A figure whose groups name no parts: why, each group, and the --map sketch."""
+    lines = [f"{facts['source']}: {facts['error']}", "groups:"]
+    lines += [f"  '{g['group']}' (line {g['line']}, {faces_text(g['faces'])})" for g in facts["groups"]]
+    if facts["map_sketch"]:
+        lines += ["--map sketch (TOML):", facts["map_sketch"].rstrip("\n")]
+    return "\n".join(lines) + "\n"
+
+
+def faces_text(count: int) -> str:
+    return "1 face" if count == 1 else f"{count} faces"
 
 
 def _seam_text(seam: dict | None) -> str:

@@ -16,11 +16,15 @@ from scipy.spatial import cKDTree
 
 from . import tables
 from .errors import ConversionError
+from .joint_names import did_you_mean, joint_hint
 from .model import Figure, Mesh, Part
 
 _FIGURE_SUFFIX = re.compile(r"^(.*?):(\d+)$")  # a group name's ":N" figure number
-SHOWN_GROUPS = 5  # an error for a file of no known parts names its first groups, this many
+SHOWN_GROUPS = 30  # an error for a file of no known parts names its groups, up to this many: a Poser figure's main parts
 NAME_WIDTH = 60  # a name in a message is cut to this many characters
+MOST_UNMAPPED = 0.5  # more than this share of the faces in no known part: not a segmented figure the table knows
+NO_GROUP = ("default",)  # the group of faces that come before any g or o line (formats.obj)
+HINT = "map them with --map FILE (`poser2hanim inspect FILE` sketches one)"
 
 
 @dataclass(frozen=True)
@@ -53,7 +57,8 @@ def _apply_overrides(parts, aliases, path: Path, version: str) -> None:
         raise ConversionError(f"unknown table {sorted(unknown)[0]!r}; use 'aliases' and 'parts'", str(path))
     for alias, part in data.get("aliases", {}).items():
         if part not in parts:
-            raise ConversionError(f"alias {alias!r} names {part!r}, which is no part", str(path))
+            raise ConversionError(f"alias {alias!r} names {part!r}, which is no part{did_you_mean(part, parts)}",
+                                  str(path))
         aliases[alias] = part
     joints = tables.standard(version).joints
     for name, row in data.get("parts", {}).items():
@@ -62,10 +67,12 @@ def _apply_overrides(parts, aliases, path: Path, version: str) -> None:
             raise ConversionError(f"new part {name!r} needs a joint", str(path))
         joint = row.get("joint", base.joint if base else None)
         if joint not in joints:
-            raise ConversionError(f"part {name!r}: {joint!r} is no H-Anim {version} joint", str(path))
+            raise ConversionError(f"part {name!r}: {joint!r} is no H-Anim {version} joint{joint_hint(joint, version)}",
+                                  str(path))
         parent = row.get("parent", base.parent if base else None)
         if parent is not None and parent not in parts:
-            raise ConversionError(f"part {name!r}: parent {parent!r} is no part", str(path))
+            raise ConversionError(f"part {name!r}: parent {parent!r} is no part{did_you_mean(parent, parts)}",
+                                  str(path))
         centre_from = row.get("centre_from", base.centre_from if base else "seam")
         if centre_from not in tables.CENTRE_SOURCES:
             raise ConversionError(f"part {name!r}: centre_from must be one of {', '.join(tables.CENTRE_SOURCES)}",
@@ -103,13 +110,38 @@ def map_parts(mesh: Mesh, version: str = "1.0", mapping: PartMap | None = None) 
     names = _hierarchy_order(mapping)
     group_code = _name_groups(mesh, mapping, names, warnings)
     face_code = group_code[mesh.face_group]
-    if (face_code < 0).all():
-        shown = ", ".join(shorten(" ".join(g)) for g in mesh.group_names[:SHOWN_GROUPS])
-        raise ConversionError(f"no known body part among the groups ({shown})", mesh.source, mesh.group_lines[0])
+    check_mapped(mesh, face_code)
     face_code = _merge_unknown_groups(mesh, face_code, group_code, names, warnings)
     parts = _build_parts(mesh, mapping, names, face_code)
     _check_root(parts, mesh)
     return Figure(mesh=mesh, parts=parts, hanim_version=version, warnings=warnings)
+
+
+class UnmappedError(ConversionError):
+    """The groups do not name the figure's parts: inspect lists them instead of failing."""
+
+
+def check_mapped(mesh: Mesh, face_code: np.ndarray) -> None:
+    """Fail when the mesh is one group, names no known part, or leaves most faces in no known part."""
+    used = np.unique(mesh.face_group)
+    if len(used) == 1 and mesh.group_names[used[0]] == NO_GROUP and face_code[0] < 0:
+        raise UnmappedError("the mesh is a single group (no g or o lines name its parts): poser2hanim needs one "
+                              "group per body part (hip, abdomen, chest, neck, head, lThigh, ...), as Poser exports "
+                              "a figure", mesh.source)
+    unmapped = int(np.count_nonzero(face_code < 0))
+    if unmapped == mesh.face_count:
+        groups = [shorten(" ".join(mesh.group_names[g])) for g in used]
+        raise UnmappedError(f"no known body part among the {len(groups)} groups: {listing(groups, SHOWN_GROUPS)}; "
+                              f"name them as Poser's parts (hip, abdomen, chest, ...) or {HINT}", mesh.source)
+    if unmapped > MOST_UNMAPPED * mesh.face_count:
+        raise UnmappedError(f"{unmapped} of {mesh.face_count} faces ({unmapped / mesh.face_count:.0%}) belong to no "
+                              f"known body part: name their groups as Poser's parts or {HINT}", mesh.source)
+
+
+def listing(names: list[str], limit: int) -> str:
+    """The names, comma-separated: all of them, or the first limit and how many more."""
+    shown = ", ".join(names[:limit])
+    return shown if len(names) <= limit else f"{shown} and {len(names) - limit} more"
 
 
 def _hierarchy_order(mapping: PartMap) -> list[str]:
@@ -166,9 +198,8 @@ def _merge_unknown_groups(mesh, face_code, group_code, names, warnings) -> np.nd
         target = int(np.bincount(owner_code[nearest]).argmax())
         face_code[faces] = target
         name = shorten(" ".join(mesh.group_names[group]))
-        warnings.append(
-            f"unknown group '{name}' (line {mesh.group_lines[group]}): its {len(faces)} faces join {names[target]}"
-        )
+        faces_text = "its 1 face joins" if len(faces) == 1 else f"its {len(faces)} faces join"
+        warnings.append(f"unknown group '{name}' (line {mesh.group_lines[group]}): {faces_text} {names[target]}")
     return face_code
 
 

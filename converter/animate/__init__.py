@@ -9,7 +9,7 @@ from pathlib import Path
 
 from ..model import Humanoid, Motion
 from .collision import Obstacles
-from .keyframes import load_json_object, motion_from_file, rotation_from_spec
+from .keyframes import load_json_object, motion_from_data, motion_from_file, named_joint, rotation_from_spec
 from .names import SALUTE_JOINTS, can_salute, in_hanim_1_names, in_hanim_1_names_of, in_names_of
 from .path import HOLD_UNTIL, READY_AT, SALUTE_AT, TOUCH, salute
 from .plan import SalutePlan, brow_point, plan_salute, salute_pose
@@ -17,8 +17,8 @@ from .playback import angles_at, great_arc, rotations_at
 
 __all__ = ["HOLD_UNTIL", "Obstacles", "READY_AT", "SALUTE_AT", "SALUTE_JOINTS", "SalutePlan", "TOUCH", "angles_at",
            "animate", "brow_point", "can_salute", "great_arc", "in_hanim_1_names", "in_hanim_1_names_of",
-           "in_names_of", "load_json_object", "motion_from_file", "plan_salute", "rotation_from_spec",
-           "rotations_at", "salute", "salute_pose"]
+           "in_names_of", "load_json_object", "motion_from_data", "motion_from_file", "named_joint", "plan_salute",
+           "rotation_from_spec", "rotations_at", "salute", "salute_pose"]
 
 
 def animate(humanoid: Humanoid, animation: str | Path | None = "salute") -> Motion | None:

@@ -8,33 +8,60 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ConversionError
+from ..joint_names import figure_joint
 from ..kinematics import Body, axis_angle, euler_zyx, rotation_of
 from ..model import Humanoid, Interpolator, Motion
 
 DEFAULT_CYCLE = 1.0  # seconds, when the file gives neither a cycle nor a key after 0
+STILL_NAME = "pose"  # the motion of a flat object of rotations: a pose held
 EULER_SIZE, AXIS_ANGLE_SIZE = 3, 4  # numbers in an Euler rotation, and in an axis-angle one
 
 
 def motion_from_file(humanoid: Humanoid, path: Path) -> Motion:
-    """Keys from JSON: {"joints": {JOINT: [[seconds, ROTATION], ...]}}, each ROTATION as
-    rotation_from_spec reads it; a ConversionError naming the file when they do not fit."""
-    data = load_json_object(path, "animation")
+    """The motion of a JSON file (motion_from_data); a ConversionError naming the file when it does not fit."""
+    return motion_from_data(humanoid, load_json_object(path, "animation"), str(path))
+
+
+def motion_from_data(humanoid: Humanoid, data: dict, source: str = "") -> Motion:
+    """Keys from {"joints": {JOINT: [[seconds, ROTATION], ...]}}, or a still pose from a flat
+    {JOINT: ROTATION} object (held for DEFAULT_CYCLE); each ROTATION as rotation_from_spec reads
+    it, JOINT an H-Anim joint or a Poser part of the humanoid, a track of one key held."""
     body = Body.from_humanoid(humanoid)
-    tracks = data.get("joints")
-    if not isinstance(tracks, dict) or not tracks:
-        raise ConversionError("an animation file needs a 'joints' table of keyframe lists", str(path))
-    cycle = float(data.get("cycleInterval") or max(float(k[0]) for keys in tracks.values() for k in keys)
-                  or DEFAULT_CYCLE)
+    tracks = data.get("joints") if "joints" in data else {joint: [[0, value]] for joint, value in data.items()}
+    if not isinstance(tracks, dict) or not tracks or not all(isinstance(k, list) and k for k in tracks.values()):
+        raise ConversionError("an animation file needs a 'joints' table of keyframe lists, or is one "
+                              "object of joint rotations", source)
+    times = {joint: _times(joint, keys, source) for joint, keys in tracks.items()}
+    cycle = float(data.get("cycleInterval") or max(t.max() for t in times.values()) or DEFAULT_CYCLE)
     interpolators = []
-    for joint, keys in tracks.items():
-        if joint not in body.index:
-            raise ConversionError(f"joint {joint!r} is not in this humanoid", str(path))
-        times = np.array([float(k[0]) for k in keys])
-        if (np.diff(times) < 0).any() or times.min() < 0 or times.max() > cycle:
-            raise ConversionError(f"joint {joint}: key times must rise from 0 to the cycle of {cycle:g} s", str(path))
-        values = axis_angle(np.array([rotation_from_spec(body, joint, k[1], str(path)) for k in keys]))
-        interpolators.append(Interpolator(joint, times / cycle, values))
-    return Motion(str(data.get("name", "motion")), cycle, bool(data.get("loop", True)), interpolators)
+    for key, keys in tracks.items():
+        joint = named_joint(humanoid, key, source)
+        when = times[key]
+        if (np.diff(when) < 0).any() or when.min() < 0 or when.max() > cycle:
+            raise ConversionError(f"joint {joint}: key times must rise from 0 to the cycle of {cycle:g} s", source)
+        values = axis_angle(np.array([rotation_from_spec(body, joint, k[1], source) for k in keys]))
+        if len(keys) == 1:  # its only key, held
+            when, values = np.array([0.0, cycle]), np.repeat(values, 2, axis=0)
+        interpolators.append(Interpolator(joint, when / cycle, values))
+    name = str(data.get("name", "motion")) if "joints" in data else STILL_NAME
+    return Motion(name, cycle, bool(data.get("loop", True)), interpolators)
+
+
+def _times(joint: str, keys: list, source: str) -> np.ndarray:
+    try:
+        return np.array([float(k[0]) for k in keys])
+    except (TypeError, ValueError, IndexError):
+        raise ConversionError(f"joint {joint}: each key is [seconds, rotation]", source) from None
+
+
+def named_joint(humanoid: Humanoid, key: str, source: str = "") -> str:
+    """The humanoid's joint a key names, as an H-Anim joint or a Poser part; or a ConversionError
+    that says why it names none (joint_names.figure_joint)."""
+    parts = {j.segment.part: j.name for j in humanoid.joints if j.segment is not None}
+    joint, why = figure_joint(key, humanoid.version, [j.name for j in humanoid.joints], parts)
+    if joint is None:
+        raise ConversionError(why, source)
+    return joint
 
 
 def load_json_object(path: str | Path, what: str) -> dict:
