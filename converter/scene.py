@@ -5,6 +5,7 @@ they make and grouped by the X3D component that defines them.
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 
 import numpy as np
@@ -20,18 +21,24 @@ from .x3d_fields import (COORDINATE_DECIMALS, NORMAL_DECIMALS, TEXCOORD_DECIMALS
 
 @dataclass(frozen=True)
 class X3DVersion:
-    """What an X3D edition calls the H-Anim component and which H-Anim it carries."""
+    """What an X3D edition calls the H-Anim component, which H-Anim it carries, and whether its
+    HAnim nodes' DEFs start with the humanoid's name (else with DEF_PREFIX)."""
 
     x3d: str
     hanim: str
     component: str
     humanoid_version: str
+    named_defs: bool = False
 
 
+# HAnim 2.0 (ISO/IEC 19774-1, the X3D 4.0 edition) names a humanoid's nodes <humanoid name>_<node name>, as
+# the Web3D consortium's X3D tools check; X3D 3.3's H-Anim 1.0 humanoids keep the hanim_ prefix they always had
 X3D_VERSIONS = {
     "3.3": X3DVersion("3.3", "1.0", "H-Anim", "1.0"),
-    "4.0": X3DVersion("4.0", "2.0", "HAnim", "2.0"),
+    "4.0": X3DVersion("4.0", "2.0", "HAnim", "2.0", named_defs=True),
 }
+DEF_PREFIX = "hanim"
+DEF_FALLBACK = "humanoid"  # the prefix of a humanoid whose name has no letter or digit
 
 SKIN_COLOUR = "0.8 0.62 0.5"
 SPECULAR_COLOUR = "0.1 0.1 0.1"
@@ -72,9 +79,11 @@ def x3d_document(humanoid: Humanoid, motion: Motion | None = None, x3d_version: 
 
 
 def with_motion(tree: etree._ElementTree, motion: Motion) -> etree._ElementTree:
-    """The document with the motion's clock, interpolators and routes added to its scene."""
+    """The document with the motion's clock, interpolators and routes added to its scene, each
+    route to the DEF its joint has in the tree."""
     scene = tree.getroot().find("Scene")
-    for node in animation_nodes(motion):
+    defs = {j.get("name"): j.get("DEF") for j in scene.iter("HAnimJoint") if j.get("DEF")}
+    for node in animation_nodes(motion, defs):
         scene.append(node)
     return tree
 
@@ -84,8 +93,15 @@ def doctype(x3d_version: str) -> str:
             f'"https://www.web3d.org/specifications/x3d-{x3d_version}.dtd">')
 
 
-def def_name(name: str) -> str:
-    return "hanim_" + name
+def def_name(name: str, prefix: str = DEF_PREFIX) -> str:
+    return f"{prefix}_{name}"
+
+
+def def_prefix(humanoid_name: str) -> str:
+    """A humanoid's name made a legal start of a DEF in XML (an NCName) and in the curly-brace
+    encodings alike: letters, digits and underscores, not starting with a digit."""
+    token = re.sub(r"\W+", "_", humanoid_name).strip("_") or DEF_FALLBACK
+    return "_" + token if token[0].isdigit() else token
 
 
 # Core component
@@ -157,25 +173,27 @@ def HAnimHumanoid(humanoid: Humanoid, version: X3DVersion) -> etree._Element:
         node.set("info", mf_string(humanoid.info))
     joints = {j.name: j for j in humanoid.joints}
     appearance = _Appearance()
-    skeleton = HAnimJoint(joints, humanoid.joints[0].name, appearance, humanoid.skin)
+    prefix = def_prefix(humanoid.name) if version.named_defs else DEF_PREFIX
+    skeleton = HAnimJoint(joints, humanoid.joints[0].name, appearance, humanoid.skin, prefix)
     skeleton.set("containerField", "skeleton")
     node.append(skeleton)
     if humanoid.skin is not None:
         node.extend(skin_nodes(humanoid.skin, _humanoid_def(humanoid) + "_skin_coord", appearance))
     for joint in humanoid.joints:
-        node.append(_use("HAnimJoint", joint.name, "joints"))
+        node.append(_use("HAnimJoint", def_name(joint.name, prefix), "joints"))
     for segment in humanoid.segments:
-        node.append(_use("HAnimSegment", segment.name, "segments"))
+        node.append(_use("HAnimSegment", def_name(segment.name, prefix), "segments"))
     for site in humanoid.sites:
-        node.append(_use("HAnimSite", site.name, "sites"))
+        node.append(_use("HAnimSite", def_name(site.name, prefix), "sites"))
     return node
 
 
 def HAnimJoint(joints: dict[str, HumanoidJoint], name: str, appearance: "_Appearance",
-               skin: Skin | None = None) -> etree._Element:
-    """The joint and its subtree; with a skin, its weights on the skin and segments without meshes."""
+               skin: Skin | None = None, prefix: str = DEF_PREFIX) -> etree._Element:
+    """The joint and its subtree, each node's DEF prefix_name; with a skin, its weights on the skin
+    and segments without meshes."""
     joint = joints[name]
-    node = etree.Element("HAnimJoint", DEF=def_name(joint.name), name=joint.name, center=vec3(joint.centre))
+    node = etree.Element("HAnimJoint", DEF=def_name(joint.name, prefix), name=joint.name, center=vec3(joint.centre))
     if joint.rotation is not None and not np.allclose(joint.rotation, np.eye(3), atol=tol.identity):
         node.set("rotation", rotation(axis_angle(joint.rotation)))
     if joint.translation is not None:
@@ -185,23 +203,24 @@ def HAnimJoint(joints: dict[str, HumanoidJoint], name: str, appearance: "_Appear
         node.set("skinCoordIndex", number_bytes(indices, 0))
         node.set("skinCoordWeight", number_bytes(weights, WEIGHT_DECIMALS))
     if joint.segment is not None:
-        node.append(HAnimSegment(joint.segment, appearance, with_geometry=skin is None))
+        node.append(HAnimSegment(joint.segment, appearance, with_geometry=skin is None, prefix=prefix))
     for child in joint.children:
-        node.append(HAnimJoint(joints, child, appearance, skin))
+        node.append(HAnimJoint(joints, child, appearance, skin, prefix))
     return node
 
 
-def HAnimSegment(segment: Segment, appearance: "_Appearance", with_geometry: bool = True) -> etree._Element:
-    node = etree.Element("HAnimSegment", DEF=def_name(segment.name), name=segment.name)
+def HAnimSegment(segment: Segment, appearance: "_Appearance", with_geometry: bool = True,
+                 prefix: str = DEF_PREFIX) -> etree._Element:
+    node = etree.Element("HAnimSegment", DEF=def_name(segment.name, prefix), name=segment.name)
     if segment.geometry is not None and with_geometry:
         node.append(Shape(segment.geometry, appearance))
     for site in segment.sites:
-        node.append(HAnimSite(site))
+        node.append(HAnimSite(site, prefix))
     return node
 
 
-def HAnimSite(site: Site) -> etree._Element:
-    return etree.Element("HAnimSite", DEF=def_name(site.name), name=site.name, translation=vec3(site.position))
+def HAnimSite(site: Site, prefix: str = DEF_PREFIX) -> etree._Element:
+    return etree.Element("HAnimSite", DEF=def_name(site.name, prefix), name=site.name, translation=vec3(site.position))
 
 
 def skin_nodes(skin: Skin, coordinate_def: str, appearance: "_Appearance") -> list[etree._Element]:
@@ -214,8 +233,8 @@ def skin_nodes(skin: Skin, coordinate_def: str, appearance: "_Appearance") -> li
     return [coordinate, shape]
 
 
-def _use(node_type: str, name: str, container: str) -> etree._Element:
-    return etree.Element(node_type, USE=def_name(name), containerField=container)
+def _use(node_type: str, defined: str, container: str) -> etree._Element:
+    return etree.Element(node_type, USE=defined, containerField=container)
 
 
 def _humanoid_def(humanoid: Humanoid) -> str:
@@ -277,7 +296,9 @@ def IndexedFaceSet(geometry: Geometry, coordinate: etree._Element | None = None)
 # Time and Interpolation components
 
 
-def animation_nodes(motion: Motion) -> list[etree._Element]:
+def animation_nodes(motion: Motion, defs: dict[str, str] | None = None) -> list[etree._Element]:
+    """The clock, an interpolator per joint and their routes; defs: each joint's DEF (default hanim_<joint>)."""
+    defs = defs or {}
     clock = f"{motion.name}Clock"
     nodes = [TimeSensor(clock, motion.cycle_interval, motion.loop)]
     routes = []
@@ -285,7 +306,8 @@ def animation_nodes(motion: Motion) -> list[etree._Element]:
         name = f"{interpolator.joint}_{motion.name}"
         nodes.append(OrientationInterpolator(name, interpolator.key, interpolator.key_value))
         routes.append(ROUTE(clock, "fraction_changed", name, "set_fraction"))
-        routes.append(ROUTE(name, "value_changed", def_name(interpolator.joint), "set_rotation"))
+        routes.append(ROUTE(name, "value_changed", defs.get(interpolator.joint, def_name(interpolator.joint)),
+                            "set_rotation"))
     return nodes + routes
 
 
