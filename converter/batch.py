@@ -3,7 +3,8 @@
 Each worker process converts one file at a time with an equal share of the thread budget
 (runtime.workers(), $POSER2HANIM_THREADS); bench/RUNTIME.md says why processes.
 
-Outputs are OUTDIR/<stem>.<ext>.  Inputs whose outputs would have the same name (a/body.obj and
+Outputs are OUTDIR/<stem>.<ext>; with --recursive, a file found in a folder's subfolder keeps its
+place under OUTDIR (OUTDIR/<subfolder>/<stem>.<ext>).  Inputs whose outputs would have the same name (a/body.obj and
 b/body.obj, or Body.obj and body.obj on a case-insensitive disk) are not converted over one
 another: the first in the given order is converted, each later one fails with a message that
 names the first.
@@ -12,6 +13,7 @@ names the first.
 from __future__ import annotations
 
 import concurrent.futures
+import glob
 import multiprocessing
 import os
 import signal
@@ -67,15 +69,28 @@ class Summary:
         return [o for o in self.outcomes if not o.ok]
 
 
-def input_files(paths: list[str | Path]) -> list[str]:
-    """The files to convert: each path given, and for a folder its OBJ files (not its subfolders)."""
-    found = []
-    for path in map(Path, paths):
+def input_files(paths: list[str | Path], recursive: bool = False) -> tuple[list[tuple[str, str]], list[str]]:
+    """The files to convert, each with the subfolder of OUTDIR its output goes in: each file given;
+    a folder's OBJ files (and, recursively, its subfolders'); a pattern's matches, where the shell
+    left one unexpanded.  Also a note for each folder or pattern that gave none; a
+    ConversionError when nothing at all matches."""
+    found, empty = [], []
+    for given in map(str, paths):
+        path = Path(given)
         if path.is_dir():
-            found += sorted(str(p) for p in path.iterdir() if p.is_file() and formats.reader_for(p))
+            files = sorted(p for p in path.glob("**/*" if recursive else "*") if p.is_file() and formats.reader_for(p))
+            found += [(str(p), str(p.parent.relative_to(path)) if recursive else "") for p in files]
+            empty += [] if files else [f"{given}: no OBJ file ({', '.join(formats.READERS)}) in this folder"
+                                       + ("" if recursive else "; -r looks in its subfolders too")]
+        elif not path.exists() and glob.has_magic(given):
+            matches = sorted(glob.glob(given, recursive=recursive))
+            found += [(m, "") for m in matches]
+            empty += [] if matches else [f"{given}: the pattern matches no file"]
         else:
-            found.append(str(path))
-    return found
+            found.append((given, ""))
+    if not found:
+        raise ConversionError("; ".join(empty) if empty else "no input files")
+    return found, empty
 
 
 def stem(path: str | Path) -> str:
@@ -85,12 +100,13 @@ def stem(path: str | Path) -> str:
     return name[: -len(suffix)] if suffix and len(name) > len(suffix) else Path(name).stem
 
 
-def plan(sources: list[str], outdir: str | Path, fmt: str = "x3d", report: str | None = None,
+def plan(sources: list[str | tuple[str, str]], outdir: str | Path, fmt: str = "x3d", report: str | None = None,
          preview: bool = False) -> list[Task]:
     """A task per input, in order: its output path and extras, or why it cannot be converted."""
     tasks, taken = [], {}
-    for source in sources:
-        base = Path(outdir) / stem(source)
+    for item in sources:
+        source, folder = item if isinstance(item, tuple) else (item, "")
+        base = Path(outdir) / folder / stem(source)
         task = Task(source, f"{base}.{fmt}", Extras(report=f"{base}.joints.{report}" if report else None,
                                                      preview=f"{base}.png" if preview else None))
         key = task.target.casefold()  # a case-insensitive disk would write both to one file
@@ -166,6 +182,7 @@ def convert_task(task: Task, options: Options) -> Outcome:
     start = time.perf_counter()
     outcome = Outcome(task.source, task.target, process=os.getpid(), threads=workers())
     try:
+        Path(task.target).parent.mkdir(parents=True, exist_ok=True)  # a subfolder of OUTDIR, with --recursive
         result = run_conversion(task.source, task.target, options, extras=task.extras)
         outcome.warnings = list(result.warnings)
     except Exception as e:  # every file's failure is reported, and the batch goes on

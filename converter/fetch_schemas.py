@@ -32,15 +32,17 @@ MANIFEST = "fetched.json"
 TIMEOUT = 60  # seconds without data before a download fails
 MAX_BYTES = 32 << 20  # the 4.0 schema is about 1.5 MB; far more is not a schema
 CACHE_MODE = 0o777  # the cache folder's permissions, less the umask: a folder like any other, not mkdtemp's private one
+URL_SCHEMES = ("http", "https", "file")  # what --from takes as a URL; anything else is a folder
 _XS = "{http://www.w3.org/2001/XMLSchema}"
 _REFERENCES = (f"{_XS}include", f"{_XS}import", f"{_XS}redefine", f"{_XS}override")
 
 
 def fetch_schemas(base_url: str = SCHEMA_URL, destination: str | Path | None = None,
                   say: Callable[[str], None] = lambda message: None) -> list[str]:
-    """Download SCHEMAS and every file they reference from base_url into destination (default:
-    the cache), check that lxml compiles each schema, then put the set in place.  The file names."""
-    base = base_url if base_url.endswith("/") else base_url + "/"
+    """Download SCHEMAS and every file they reference from base_url (an http(s):// or file:// URL,
+    or a folder) into destination (default: the cache), check that lxml compiles each schema,
+    then put the set in place.  The file names."""
+    base = base_location(base_url)
     destination = Path(destination) if destination else cache_dir()
     try:
         destination.parent.mkdir(parents=True, exist_ok=True)
@@ -61,6 +63,17 @@ def fetch_schemas(base_url: str = SCHEMA_URL, destination: str | Path | None = N
     finally:
         shutil.rmtree(staging, ignore_errors=True)
     return names
+
+
+def base_location(given: str) -> str:
+    """The URL of a folder to fetch from, ending in /: a URL as given, a folder path as its file:// URL."""
+    scheme = urllib.parse.urlsplit(given).scheme.lower()
+    if scheme in URL_SCHEMES:
+        return given if given.endswith("/") else given + "/"
+    folder = Path(given).expanduser()
+    if not folder.is_dir():
+        raise ConversionError("no such folder, and no http://, https:// or file:// URL", given)
+    return folder.resolve().as_uri() + "/"
 
 
 def schema_status(destination: str | Path | None = None) -> dict:

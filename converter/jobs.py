@@ -36,6 +36,30 @@ class Extras:
         return [p for p in (self.report, self.preview) if p is not None]
 
 
+def same_file(a: str | Path, b: str | Path) -> bool:
+    """Whether two paths name one file: the same path once resolved (links, '..', relative), or
+    one file under two names (hard links)."""
+    if STDIO in (str(a), str(b)):
+        return False
+    if os.path.realpath(a) == os.path.realpath(b):
+        return True
+    try:
+        return os.path.samefile(a, b)
+    except OSError:
+        return False
+
+
+def named_twice(paths: dict[str, str | Path | None]) -> str | None:
+    """Why two of the named paths (IN, OUT, --report, ...) may not be one file, or None."""
+    given = [(role, path) for role, path in paths.items() if path is not None]
+    for i, (first, a) in enumerate(given):
+        for second, b in given[i + 1:]:
+            if same_file(a, b):
+                what = "would overwrite the input" if first == "IN" else "would write one over the other"
+                return f"{first} and {second} name the same file ({b}): that {what}; give them different names"
+    return None
+
+
 def run_conversion(source: str, target: str, options: Options, fmt: str = "x3d", extras: Extras | None = None,
                    progress: Callable[[str], None] | None = None) -> Result:
     """Convert source ('-': standard input) into target ('-': standard output, in format fmt),
@@ -63,8 +87,8 @@ def run_conversion(source: str, target: str, options: Options, fmt: str = "x3d",
 
 
 def _write_extras(result: Result, extras: Extras, source: str, target: str) -> None:
-    label_in = STDIN_NAME if source == STDIO else str(source)
-    label_out = "<stdout>" if target == STDIO else str(target)
+    label_in = STDIN_NAME if source == STDIO else Path(source).name  # as the document's source meta names it
+    label_out = "<stdout>" if target == STDIO else Path(target).name
     if extras.report is not None:
         from .report import write_report
 
@@ -93,8 +117,8 @@ def readable(source: str) -> Iterator[str]:
         try:
             yield path
         except ConversionError as e:
-            raise ConversionError(e.message.replace(path, STDIN_NAME),
-                                  STDIN_NAME if e.source == path else e.source, e.line) from None
+            raise type(e)(e.message.replace(path, STDIN_NAME), STDIN_NAME if e.source == path else e.source,
+                          e.line) from None
 
 
 def write_stdout(data: bytes) -> None:

@@ -3,6 +3,8 @@
 Rows come from the skeleton after the whole pipeline, so centres are in the output's frame:
 metres, Y up, the figure facing +Z with its origin on the ground between the feet.  r and |S|
 are the boundary set's radius and size (extract_joints), so a user can see which joints to check.
+Numbers keep the X3D document's precision; the source and output are named as the document
+names its source, by file name.
 """
 
 from __future__ import annotations
@@ -15,9 +17,12 @@ from pathlib import Path
 from .errors import ConversionError
 from .model import Skeleton
 from .pipeline import Result, write_atomically
+from .x3d_fields import COORDINATE_DECIMALS
 
 REPORT_FORMATS = (".json", ".csv")
 COLUMNS = ("joint", "part", "x", "y", "z", "r", "S", "shape", "confidence", "method")
+NUMBERS = ("x", "y", "z", "r", "confidence")  # the columns of real numbers, kept to DECIMALS
+DECIMALS = COORDINATE_DECIMALS  # as the X3D document writes the joint centres: micrometres
 FRAME = "metres, Y up, facing +Z, origin on the ground between the feet"
 
 
@@ -27,17 +32,22 @@ def joint_rows(skeleton: Skeleton) -> list[dict]:
         {
             "joint": joint.name,
             "part": joint.part,
-            "x": float(joint.centre[0]),
-            "y": float(joint.centre[1]),
-            "z": float(joint.centre[2]),
-            "r": float(joint.radius),
+            "x": rounded(joint.centre[0]),
+            "y": rounded(joint.centre[1]),
+            "z": rounded(joint.centre[2]),
+            "r": rounded(joint.radius),
             "S": int(joint.boundary_size),
             "shape": joint.shape,
-            "confidence": float(joint.confidence),
+            "confidence": rounded(joint.confidence),
             "method": joint.method,
         }
         for joint in skeleton.joints.values()
     ]
+
+
+def rounded(value: float) -> float:
+    """value to DECIMALS places, with no negative zero."""
+    return round(float(value), DECIMALS) + 0.0
 
 
 def report_format(path: str | Path) -> str | None:
@@ -52,7 +62,7 @@ def encode_report(result: Result, fmt: str, source: str = "", output: str = "") 
         text = io.StringIO()
         writer = csv.DictWriter(text, fieldnames=COLUMNS, lineterminator="\n")
         writer.writeheader()
-        writer.writerows(rows)  # str() of a float is its shortest exact form: the numbers read back equal
+        writer.writerows({**row, **{k: f"{row[k]:.{DECIMALS}f}" for k in NUMBERS}} for row in rows)
         return text.getvalue().encode("utf-8")
     if fmt == ".json":
         document = {
