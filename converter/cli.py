@@ -20,6 +20,7 @@ REPORT_KINDS = ("json", "csv")  # batch's --report: each file's joint report as 
 DEFAULTS = Options()
 DEFAULT_FORMAT = FORMATS[0]  # where no file name gives the encoding
 WRL_X3D_VERSION = "3.3"  # .wrl carries H-Anim 1.1 (VRML97), whose names are --x3d-version 3.3's
+INTERRUPTED = 130  # the exit code of a run stopped by Ctrl-C: 128 + SIGINT
 
 
 def _known_output(ctx, param, value):
@@ -28,6 +29,13 @@ def _known_output(ctx, param, value):
     if value != "-" and encoder_for(value) is None:
         raise click.BadParameter(f"the file name must end in {', '.join(ENCODERS)}, or be - for standard output")
     return value
+
+
+def _animation(ctx, param, value):
+    """A built-in motion, or a file whose reader decides (a typo is no file, so a usage error)."""
+    if value is None or value in ANIMATIONS or os.path.isfile(value):
+        return value
+    raise click.BadParameter(f"{value!r} is no built-in motion and no file: use {param.metavar}")
 
 
 def _ending_in(*suffixes: str):
@@ -39,7 +47,28 @@ def _ending_in(*suffixes: str):
 
 
 class _ConvertByDefault(click.Group):
-    """`poser2hanim IN OUT` means `poser2hanim convert IN OUT`."""
+    """`poser2hanim IN OUT` means `poser2hanim convert IN OUT`; usage errors are one line and a hint,
+    and Ctrl-C exits 130 (128 + SIGINT, as shells report it)."""
+
+    def main(self, *args, standalone_mode: bool = True, **kwargs):
+        if not standalone_mode:
+            return super().main(*args, standalone_mode=False, **kwargs)
+        try:
+            done = super().main(*args, standalone_mode=False, **kwargs)
+        except click.exceptions.NoArgsIsHelpError as e:
+            e.show()
+            sys.exit(e.exit_code)
+        except click.UsageError as e:
+            _error(e.format_message())
+            hint = f"{e.ctx.command_path} --help" if e.ctx is not None else f"{PROG} --help"
+            click.echo(f"Try '{hint}' for help.", err=True)
+            sys.exit(e.exit_code)
+        except click.ClickException as e:
+            _error(e.format_message())
+            sys.exit(e.exit_code)
+        except (click.exceptions.Abort, KeyboardInterrupt):
+            sys.exit(INTERRUPTED)
+        sys.exit(done if isinstance(done, int) else 0)
 
     def parse_args(self, ctx, args):
         if args and args[0] not in self.commands and args[0] not in ("--help", "-h", "--version"):
@@ -82,9 +111,10 @@ def main(context):
 # The options of a conversion: convert and batch take the same list
 
 _UNITS = click.option("--units", type=click.Choice(UNITS), default=DEFAULTS.units, show_default=True,
-                      help="Unit of the OBJ's numbers; auto takes the one that makes a 1.2-2.2 m person.")
-_UP = click.option("--up", type=click.Choice(UP_AXES), default=DEFAULTS.up, show_default=True,
-                   help="The OBJ's up axis.")
+                      help="Unit of the OBJ's numbers; auto takes the one that makes a 1.2-2.2 m adult, else a "
+                           "0.5-1.2 m child.")
+_UP = click.option("--up", type=click.Choice(UP_AXES), default=DEFAULTS.up,
+                   help="The OBJ's up axis [default: the axis the figure stands along, from its feet to its head].")
 _MAP = click.option("--map", "part_map", type=click.Path(dir_okay=False),
                     help="TOML or JSON file that extends the Poser part table.")
 _X3D_VERSION = click.option("--x3d-version", type=click.Choice(X3D_VERSIONS), default=DEFAULTS.x3d_version,
@@ -106,7 +136,7 @@ CONVERSION_OPTIONS = (
                       "hanim and tpose keep the modelled posture as the joints' initial rotations."),
     click.option("--xite-url", metavar="URL", help="For .html: the X_ITE script to load [default: its public CDN]."),
     click.option("--name", help="The humanoid's name (default: from the file name)."),
-    click.option("--animation", default=DEFAULTS.animation, show_default=True,
+    click.option("--animation", default=DEFAULTS.animation, show_default=True, callback=_animation,
                  metavar="|".join((*ANIMATIONS, "FILE.json")),
                  help="The motion: the fitted salute, none, or keyframes from a JSON file (see README)."),
     click.option("--format", "output_format", type=click.Choice(FORMATS),
@@ -163,8 +193,11 @@ def convert(source, target, report, preview, verbose, quiet, progress, output_fo
     once the whole document is made and valid.
     """
     from .formats import encoding_of
-    from .jobs import Extras, run_conversion
+    from .jobs import Extras, named_twice, run_conversion
 
+    clash = named_twice({"IN": source, "OUT": target, "--report": report, "--preview": preview})
+    if clash:
+        raise click.UsageError(clash)
     fmt = (output_format or DEFAULT_FORMAT) if target == "-" else encoding_of(target)
     if target != "-" and output_format and output_format != fmt:
         raise click.UsageError(f"--format {output_format} disagrees with OUT's extension .{fmt}")
@@ -199,8 +232,11 @@ Examples:
 @click.option("--report", type=click.Choice(REPORT_KINDS),
               help="Also write each file's joint report as OUTDIR/<stem>.joints.json or .csv.")
 @click.option("--preview", is_flag=True, help="Also draw each file as OUTDIR/<stem>.png (needs matplotlib).")
-def batch(sources, outdir, jobs, report, preview, verbose, quiet, progress, output_format, **settings):
-    """Convert many OBJ files (a folder: its OBJ files) into OUTDIR, in parallel, past bad files.
+@click.option("-r", "--recursive", is_flag=True,
+              help="Also the OBJ files in a folder's subfolders, each output in the same subfolder of OUTDIR.")
+def batch(sources, outdir, jobs, report, preview, recursive, verbose, quiet, progress, output_format, **settings):
+    """Convert many OBJ files (a folder: its OBJ files; -r: its subfolders' too) into OUTDIR, in
+    parallel, past bad files.
 
     Ends with a summary: how many were converted and how many failed, each failure as
     FILE:LINE: message. Exits 1 if any failed. Two inputs with one stem (a/body.obj,
@@ -216,15 +252,20 @@ def batch(sources, outdir, jobs, report, preview, verbose, quiet, progress, outp
         from .preview import require_matplotlib
 
         _run(require_matplotlib)
+    inputs, empty = _run(lambda: input_files(sources, recursive))
+    if not quiet:
+        for note in empty:
+            _say(f"warning: {note}")
     _run(lambda: prepare_output_dir(outdir))
-    tasks = plan(input_files(sources), outdir, fmt, report, preview)
+    tasks = plan(inputs, outdir, fmt, report, preview)
     bar = _FilesBar(len(tasks), (not quiet if progress is None else progress) and sys.stderr.isatty())
 
     def done(outcome):
         if not quiet:
             bar.say([f"warning: {outcome.source}: {warning}" for warning in outcome.warnings])
         if verbose and outcome.ok:
-            bar.say([f"{outcome.source} -> {outcome.target} ({outcome.seconds:.1f} s, process {outcome.process}, {outcome.threads} threads)"])
+            bar.say([f"{outcome.source} -> {outcome.target} ({outcome.seconds:.1f} s, process {outcome.process}, "
+                     f"{_count(outcome.threads, 'thread')})"])
         bar.advance()
 
     summary = _run(lambda: run_batch(tasks, options, jobs, done))
@@ -263,50 +304,76 @@ def inspect(source, units, up, part_map, x3d_version, as_json):
 @main.command(epilog="""\b
 Examples:
   poser2hanim validate figure.x3d
-  poser2hanim validate out/*.x3d --schema /path/to/x3d-schemas
+  poser2hanim validate out/*.x3d out/*.x3dv --schema /path/to/x3d-schemas
+  poser2hanim figure.obj - | poser2hanim validate -
 """)
 @click.argument("files", nargs=-1, required=True, metavar="FILE...")
 @click.option("--schema", type=click.Path(), envvar="POSER2HANIM_SCHEMA_DIR",
               help="X3D XSD file or folder [env: POSER2HANIM_SCHEMA_DIR].")
 @click.option("-q", "--quiet", is_flag=True, help="Print problems only.")
 def validate(files, schema, quiet):
-    """Check X3D files: the H-Anim rules, and the official X3D XML Schema when one is available."""
-    from .validate import validate_file
+    """Check X3D files (- reads standard input): the H-Anim rules, and the official X3D XML Schema
+    when one is available. .x3dv, .wrl, .x3dj and .json are read back and checked by the same
+    H-Anim rules (the XSD is the XML encoding's); an .html page cannot be checked."""
+    from .validate import Uncheckable, validate_file
 
     failed = 0
     for path in files:
-        report = _run(lambda: validate_file(path, schema), exit_on_error=False)
+        try:
+            report = _run(lambda: validate_file(path, schema), exit_on_error=False, passed=(Uncheckable,))
+        except Uncheckable as e:
+            raise click.UsageError(str(e)) from None
         if report is None or not report.ok:
             failed += 1
         if report is None:
             continue
-        for problem in report.problems:
-            click.echo(f"{path}:{problem.line or 0}: {problem.message}", err=True)
+        for problem in report.problems + report.warnings:
+            where = f"{report.source}:{problem.line}" if problem.line else report.source
+            click.echo(f"{where}: {'warning: ' if problem.warning else ''}{problem.message}", err=True)
         if not quiet:
-            checked = f"X3D schema {os.path.basename(report.schema)}" if report.schema else "no X3D schema found"
-            verdict = "valid" if report.ok else f"{len(report.problems)} problems"
-            click.echo(f"{path}: {verdict} (H-Anim rules, {checked}; {report.joints} joints)")
+            verdict = "valid" if report.ok else _count(len(report.problems), "problem")
+            if report.warnings:
+                verdict += ", " + _count(len(report.warnings), "warning")
+            click.echo(f"{report.source}: {verdict} (H-Anim rules, {report.checked}; {report.joints} joints)")
     sys.exit(1 if failed else 0)
 
 
 @main.command(epilog="""\b
 Examples:
   poser2hanim pose figure.obj raised.obj --angles raise-arm.json
-  echo '{"r_shoulder": [0, 0, -90], "lForeArm": {"euler": [0, 40, 0]}}' > a.json
+  poser2hanim pose figure.obj - --angles wave.json --at 1 > waving.obj
+  echo '{"r_shoulder": [0, 0, -90], "lForeArm": [0, -90, 0]}' > raise-arm.json
+  echo '{"rShin": {"euler": [0, 70, 0]}}' > bend-knee.json
 
 Angles: joint (H-Anim or Poser part name) -> [alpha, beta, gamma] degrees about the joint's own
-axes, R = Rot(z,gamma) Rot(y,beta) Rot(x,alpha); or {"axis_angle": [x, y, z, radians]}.
+axes, R = Rot(z,gamma) Rot(y,beta) Rot(x,alpha); or {"axis_angle": [x, y, z, radians]}. A
+joint's X runs from its parent joint to it, Z is as near the figure's front (+Z) as it can be,
+Y = Z x X. So beta swings the bone below the joint forward (negative) or back (positive):
+negative beta flexes the elbow (the hand toward the shoulder, in front) and swings the thigh
+forward; positive beta flexes the knee (the heel toward the buttock). gamma swings the bone sideways:
+r_shoulder [0, 0, -90] and l_shoulder [0, 0, 90] raise the arms out to the sides; alpha twists
+a bone about itself. A file of --animation keyframes ("joints") poses as it plays at --at
+seconds.
 """)
 @click.argument("source", metavar="IN.obj")
 @click.argument("target", metavar="OUT.obj")
-@click.option("--angles", "angles", required=True, type=click.Path(dir_okay=False), help="JSON file of joint rotations.")
+@click.option("--angles", "angles", required=True, type=click.Path(dir_okay=False),
+              help="JSON file of joint rotations, or of --animation keyframes.")
+@click.option("--at", type=click.FloatRange(0), metavar="SECONDS",
+              help="With a keyframe file: the time to pose it at [default: 0, its first keys].")
 @_UP
 @click.option("--map", "part_map", type=click.Path(dir_okay=False), help="TOML or JSON file that extends the part table.")
-def pose(source, target, angles, up, part_map):
-    """Pose IN.obj by joint angles with the rigid skin and write OUT.obj, in the same units and axes."""
+def pose(source, target, angles, at, up, part_map):
+    """Pose IN.obj by joint angles with the rigid skin and write OUT.obj, in the same units and axes.
+    IN - reads standard input, OUT - writes standard output."""
+    from .jobs import named_twice
     from .pose import pose_file
 
-    _run(lambda: pose_file(source, target, angles, up, part_map))
+    clash = named_twice({"IN": source, "OUT": target, "--angles": angles})
+    if clash:
+        raise click.UsageError(clash)
+    _require_piped_stdin(source)
+    _run(lambda: pose_file(source, target, angles, up, part_map, at))
 
 
 @main.group(epilog="""\b
@@ -323,10 +390,12 @@ def schema():
 @schema.command("fetch", epilog="""\b
 Examples:
   poser2hanim schema fetch
+  poser2hanim schema fetch --from /media/usb/x3d-schemas     # offline: a copy of the files
   poser2hanim schema fetch --from file:///opt/x3d-schemas/
 """)
-@click.option("--from", "base_url", metavar="URL", default=SCHEMA_URL, show_default=True,
-              help="Where x3d-3.3.xsd and x3d-4.0.xsd are, with the files they include.")
+@click.option("--from", "base_url", metavar="URL|DIR", default=SCHEMA_URL, show_default=True,
+              help="Where x3d-3.3.xsd and x3d-4.0.xsd are, with the files they include: an https://, "
+                   "http:// or file:// URL, or a folder.")
 @click.option("-v", "--verbose", is_flag=True, help="Name each file as it is downloaded.")
 @click.option("-q", "--quiet", is_flag=True, help="Print errors only.")
 def schema_fetch(base_url, verbose, quiet):
@@ -446,11 +515,15 @@ class _FilesBar:
         self._held = []
 
 
-def _run(action, exit_on_error: bool = True, before_error=lambda: None):
+def _run(action, exit_on_error: bool = True, before_error=lambda: None, passed: tuple = ()):
+    """action(), or its error as one line and exit 1 (None without exit_on_error); errors of the
+    types in passed are raised to the caller instead."""
     from .jobs import one_line
 
     try:
         return action()
+    except passed:
+        raise
     except (ConversionError, MemoryError, OSError) as e:
         message = one_line(e)
     except Exception as e:  # a bug: still one line, with the traceback on request
@@ -464,6 +537,11 @@ def _run(action, exit_on_error: bool = True, before_error=lambda: None):
     return None
 
 
+def _count(count: int, noun: str) -> str:
+    """'1 problem', '2 problems'."""
+    return f"{count} {noun}" if count == 1 else f"{count} {noun}s"
+
+
 def _error(message: str) -> None:
     click.echo(f"{PROG}: error: {message}", err=True)
 
@@ -475,12 +553,11 @@ def _say(message: str) -> None:
 def _describe(result, verbose: int) -> None:
     import numpy as np
 
-    from .units import height_text
+    from .units import units_text, up_text
 
     figure, humanoid = result.figure, result.humanoid
-    units = figure.units
-    how = "detected" if units.detected else "given"
-    _say(f"units: {units.name} ({how}), height {height_text(units.name, units.height_in_units, figure.height)}")
+    _say(f"up: {up_text(figure.units)}")
+    _say(f"units: {units_text(figure.units, figure.height)}")
     placement = result.skeleton.placement
     turn = np.degrees(np.arctan2(placement[0, 2], placement[0, 0]))
     _say(f"placed: turned {turn:.0f} degrees about +Y to face +Z, origin on the ground between the feet")
@@ -505,7 +582,9 @@ def _describe(result, verbose: int) -> None:
         if verbose > 1 or joint.confidence < 0.5:
             _say(f"  joint {joint.name} ({joint.part}): confidence {joint.confidence:.2f}, |S| {joint.boundary_size}, "
                  f"r {joint.radius / height:.1%} of the height, {joint.shape}, centre: {joint.method}")
-    schema = os.path.basename(str(result.schema)) if result.schema else "no X3D schema found"
+    from .validate import NO_SCHEMA
+
+    schema = os.path.basename(str(result.schema)) if result.schema else NO_SCHEMA
     _say(f"checked: H-Anim rules, {schema}")
     if verbose > 1:
         _say("seconds: " + ", ".join(f"{stage} {seconds:.2f}" for stage, seconds in result.timings.items()))
