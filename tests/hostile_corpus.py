@@ -113,7 +113,7 @@ def _bad_faces(c: _Cases) -> None:
 
 def _bad_groups(c: _Cases) -> None:
     """Bad groups."""
-    c.add("no_groups", b"\n".join(r for r in c.rows if not r.startswith(b"g ")), "error", 1, "no known body part")
+    c.add("no_groups", b"\n".join(r for r in c.rows if not r.startswith(b"g ")), "error", None, "one group per body part")
     c.add("only_vertices", b"\n".join(r for r in c.rows if r.startswith(b"v ")), "error", None, "no faces")
     c.add("only_unknown_groups", c.figure.replace(b"\ng ", b"\ng thing_"), "error", None, "no known body part")
     c.add("one_group", b"\n".join(r for r in c.rows if not r.startswith(b"g ") or r == b"g hip"), "ok",

@@ -43,7 +43,7 @@ def test_one_bad_file_among_good_ones(tmp_path, library, xsd33):
     for name in GOOD:
         xsd33.assertValid(etree.parse(str(out / f"{name}.x3d")))
         report = json.loads((out / f"{name}.joints.json").read_text())
-        assert report["source"] == str(library / f"{name}.obj") and len(report["joints"]) > 10
+        assert report["source"] == f"{name}.obj" and len(report["joints"]) > 10
     assert not (out / "broken.x3d").exists() and not (out / "broken.joints.json").exists()
     assert error_lines(stderr) == [f"poser2hanim: error: {library / 'broken.obj'}:5: "
                                    "vertex index 7 is out of range: 3 defined before this line"]

@@ -65,7 +65,7 @@ def test_the_salute_moves_the_hanim_2_wrist(edition_2):
     moved = {i.joint for i in result.motion.interpolators}
     assert "r_radiocarpal" in moved and "r_wrist" not in moved
     routed = {r.get("toNode") for r in tree.getroot().iter("ROUTE") if r.get("toField") == "set_rotation"}
-    assert "hanim_r_radiocarpal" in routed
+    assert "makehuman_r_radiocarpal" in routed, "X3D 4.0 DEFs start with the humanoid's name"
 
 
 def test_level_of_articulation_counts_whole_levels():

@@ -9,8 +9,8 @@ import pytest
 from cli_run import error_lines, invoke
 from conftest import SAMPLES, require_shared
 
-KEYS = {"source", "units", "height", "hanim_version", "loa", "joints", "parts", "unknown_groups", "seams", "welded",
-        "warnings"}
+KEYS = {"source", "up", "units", "height", "hanim_version", "loa", "joints", "parts", "groups", "unknown_groups",
+        "map_sketch", "seams", "welded", "warnings"}
 PART_KEYS = {"part", "joint", "parent", "groups", "line", "faces", "vertices", "seam"}
 SEAM_KEYS = {"parent", "shared_vertices", "coincident_vertices", "welded"}
 
@@ -34,7 +34,8 @@ def test_makehuman_is_welded_and_in_decimetres():
     assert set(facts) == KEYS
     result = converted(source)
     assert facts["units"] == {"name": "dm", "detected": True, "metres_per_unit": 0.1,
-                              "height_in_units": pytest.approx(16.6589, abs=1e-4)}
+                              "height_in_units": pytest.approx(16.6589, abs=1e-4), "note": ""}
+    assert facts["up"] == {"axis": "+Y", "how": "detected"}
     assert abs(facts["height"] - result.figure.height) < 1e-3
     assert len(facts["parts"]) == 52 == len(result.figure.parts)
     assert facts["joints"] == len(result.humanoid.joints) == 53

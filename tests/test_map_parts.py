@@ -131,6 +131,11 @@ def test_map_file_adds_aliases_and_overrides_joints(makehuman, tmp_path):
     ('[other]\n', "unknown table"),
     ('[aliases\n', "not a valid part map"),
     ('[parts.lThigh]\ncentre_from = "cup"\n', "centre_from must be one of seam, sphere, socket, axis, ends, section, dorsal"),
+    # a misspelt name is offered the known one closest to it, a name of the other edition its name in this one
+    ('[parts.chest]\njoint = "vt66"\n', r"did you mean vt6\?"),
+    ('[parts.lHand]\njoint = "l_radiocarpal"\n', "the H-Anim 1.0 name is l_wrist"),
+    ('[aliases]\n"x" = "lForeArmm"\n', r"did you mean lForeArm\?"),
+    ('[parts.tail]\njoint = "l_wrist"\nparent = "hipp"\n', r"did you mean hip\?"),
 ])
 def test_bad_map_files(tmp_path, text, words):
     path = tmp_path / "bad.toml"

@@ -60,11 +60,17 @@ def test_pose_up_axes_are_the_options():
     assert choices(pose, "up") == list(options.UP_AXES)
 
 
-@pytest.mark.parametrize("name", ["units", "up", "x3d_version", "skin", "rest_pose", "animation"])
+@pytest.mark.parametrize("name", ["units", "x3d_version", "skin", "rest_pose", "animation"])
 def test_defaults_are_the_first_choices(name):
     first = {"animation": options.ANIMATIONS[0], **{k: v[0] for k, v in CONVERSION_CHOICES.items()}}[name]
     assert getattr(Options(), name) == first
     assert param(convert, name).default == first == param(batch, name).default
+
+
+def test_up_is_found_unless_given():
+    """--up has no default: the axis comes from the figure (units.resolve_up) unless it is given."""
+    assert Options().up is None
+    assert param(convert, "up").default is None is param(batch, "up").default is param(pose, "up").default
 
 
 def test_animation_metavar_names_the_built_in_motions():

@@ -28,16 +28,17 @@ def test_json_report_is_the_skeleton(tmp_path, young):
     assert done.returncode == 0 and done.stderr == "", done.stderr
     document = json.loads(report.read_text())
     assert set(document) == {"source", "output", "frame", "height", "joints"}
-    assert document["source"] == str(source) and document["output"] == str(out)
+    assert document["source"] == source.name and document["output"] == out.name, "by file name, as the X3D's meta"
     assert document["height"] == pytest.approx(result.figure.height, abs=1e-12)
     joints = list(result.skeleton.joints.values())
     assert [row["joint"] for row in document["joints"]] == [j.name for j in joints]
     for row, joint in zip(document["joints"], joints):
         assert set(row) == {"joint", "part", "x", "y", "z", "r", "S", "shape", "confidence", "method"}
         assert row["part"] == joint.part
-        assert [row["x"], row["y"], row["z"]] == pytest.approx(joint.centre.tolist(), abs=1e-12)
-        assert row["r"] == pytest.approx(joint.radius, abs=1e-12)
-        assert (row["S"], row["shape"], row["confidence"]) == (joint.boundary_size, joint.shape, joint.confidence)
+        assert [row["x"], row["y"], row["z"]] == pytest.approx(joint.centre.tolist(), abs=5e-7)  # micrometres
+        assert row["r"] == pytest.approx(joint.radius, abs=5e-7)
+        assert (row["S"], row["shape"]) == (joint.boundary_size, joint.shape)
+        assert row["confidence"] == pytest.approx(joint.confidence, abs=5e-7)
         assert row["method"] == joint.method
     assert any(row["confidence"] < 0.5 for row in document["joints"]), "this figure has doubtful joints"
     # unwelded shoulders and hips lie in the upper arms' and thighs' ends (Young's thighs, reaching
@@ -66,7 +67,7 @@ def test_centres_are_in_the_outputs_frame(tmp_path, young):
         assert np.allclose(centre, centres[row["joint"]], atol=1e-4), row["joint"]
 
 
-def test_csv_numbers_read_back_exactly(young, tmp_path):
+def test_csv_numbers_are_the_documents_to_the_micrometre(young, tmp_path):
     from converter.report import write_report
 
     _, result = young
@@ -74,9 +75,10 @@ def test_csv_numbers_read_back_exactly(young, tmp_path):
     with open(tmp_path / "r.csv", newline="") as f:
         rows = list(csv.DictReader(f))
     joints = list(result.skeleton.joints.values())
-    assert [float(r["x"]) for r in rows] == [float(j.centre[0]) for j in joints]
-    assert [float(r["r"]) for r in rows] == [float(j.radius) for j in joints]
+    assert [float(r["x"]) for r in rows] == [round(float(j.centre[0]), 6) for j in joints]
+    assert [float(r["r"]) for r in rows] == [round(float(j.radius), 6) for j in joints]
     assert [int(r["S"]) for r in rows] == [j.boundary_size for j in joints]
+    assert all(len(r["x"].split(".")[1]) == 6 and "e" not in r["x"] for r in rows), "fixed decimals"
 
 
 def test_a_bad_report_name_is_a_usage_error(tmp_path):

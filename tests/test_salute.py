@@ -150,7 +150,7 @@ def test_animation_none_and_from_a_file(tmp_path):
 
 
 @pytest.mark.parametrize("content, words", [
-    ({"joints": {"r_nose": [[0, [0, 0, 0]]]}}, "not in this humanoid"),
+    ({"joints": {"r_nose": [[0, [0, 0, 0]]]}}, "is no joint or part of this figure"),
     ({"joints": {"r_elbow": [[0, {"spin": 3}]]}}, "euler"),
     ({"joints": {"r_elbow": [[1, [0, 0, 0]], [0, [0, 0, 0]]]}}, "rise"),
     ({}, "joints"),
