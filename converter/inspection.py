@@ -13,6 +13,7 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -21,7 +22,6 @@ from scipy.spatial import cKDTree
 from . import formats
 from .extract_joints import WELD_TOLERANCE, seam_r0, standing_height, welded_vertices
 from .jobs import STDIN_NAME, STDIO, readable
-from .joint_names import CLOSE
 from .map_parts import PartMap, UnmappedError, group_part, part_map, shorten
 from .model import Figure, Mesh, Units
 from .options import Options
@@ -31,6 +31,9 @@ from .scene import X3D_VERSIONS
 
 HEIGHT_DECIMALS = 9  # of the height in the OBJ's units: the unit's scale, without float noise
 UNKNOWN_PART = "?"  # a --map sketch's part for a group whose name resembles none
+SKETCH_CLOSE = 0.8  # difflib's similarity from which a part is guessed: Hips -> hip, not LeftArm -> lEar (0.75)
+# a side spelt out (LeftHand, Hand_R, hand.l) as the l or r that starts Poser's part names
+_SIDE_WORD = re.compile(r"^(left|right)[_ .-]?|[_ .-](l|r)$")
 
 
 def inspect_figure(source: str | Path, options: Options | None = None) -> dict:
@@ -103,11 +106,11 @@ def map_sketch(unknown: list[dict], mapping: PartMap) -> str:
     or of "?" to fill in; '' when every group is known."""
     if not unknown:
         return ""
-    known = {name.lower(): mapping.canonical(name) for name in (*mapping.parts, *mapping.aliases)}
+    known = {_plain(name): mapping.canonical(name) for name in (*mapping.parts, *mapping.aliases)}
     lines = ["# poser2hanim --map sketch: give each group the Poser part it is, then convert with --map FILE",
              "# parts: " + ", ".join(mapping.parts), "[aliases]"]
     for group in unknown:
-        close = difflib.get_close_matches(group["group"].lower(), list(known), n=1, cutoff=CLOSE)
+        close = difflib.get_close_matches(_plain(group["group"]), list(known), n=1, cutoff=SKETCH_CLOSE)
         part = known[close[0]] if close else UNKNOWN_PART
         note = "  # a guess from the name: check it" if close else ""
         lines.append(f"{json.dumps(group['group'])} = {json.dumps(part)}{note}")
@@ -156,6 +159,16 @@ def unknown_groups(figure: Figure, hanim_version: str, overrides: str | Path | N
         found.append({"group": shorten(name), "line": mesh.group_lines[index], "faces": int(counts[index]),
                       "joined": joined.get(name)})
     return found
+
+
+def _plain(name: str) -> str:
+    """A name as the sketch compares it: lower case, its side as a leading l or r."""
+    name = name.lower()
+    match = _SIDE_WORD.search(name)
+    if match is None:
+        return name
+    side = (match.group(1) or match.group(2))[0]
+    return side + name[:match.start()] + name[match.end():]
 
 
 def format_text(facts: dict) -> str:

@@ -88,6 +88,8 @@ def test_inspect_lists_every_group_and_sketches_a_map(tmp_path, mixamo):
     table = tomllib.loads(sketch)
     assert set(table["aliases"]) == set(MIXAMO.values())
     assert table["aliases"]["Hips"] == "hip" and table["aliases"]["Head"] == "head"
+    assert (table["aliases"]["LeftHand"], table["aliases"]["RightHand"]) == ("lHand", "rHand"), "sides as l and r"
+    assert table["aliases"]["LeftArm"] == "?", "no guess from a name like none (lEar)"
     facts = json.loads(invoke("inspect", mixamo, "--json").stdout)
     assert len(facts["groups"]) == 20 and all(g["part"] is None for g in facts["groups"])
     assert sum(g["faces"] for g in facts["groups"]) == 3684
