@@ -9,11 +9,11 @@ import sys
 import click
 
 from . import __version__
+from .console import PROG, FilesBar, ProgressBar, count, describe, error, say
 from .errors import ConversionError
 from .options import (ANIMATIONS, FORMATS, GLTF_BUFFERS, GLTF_FORMATS, REST_POSES, SCHEMA_URL, SKINS, UNITS, UP_AXES,
                       X3D_VERSIONS, Options)
 
-PROG = "poser2hanim"
 PROGRESS_FROM = 8 << 20  # bytes of input: smaller files convert in about a second
 COMPLETE_VAR = "_POSER2HANIM_COMPLETE"  # click's: _{PROG}_COMPLETE
 SHELLS = ("bash", "zsh", "fish")  # the shells `completion` writes a script for
@@ -60,12 +60,12 @@ class _ConvertByDefault(click.Group):
             e.show()
             sys.exit(e.exit_code)
         except click.UsageError as e:
-            _error(e.format_message())
+            error(e.format_message())
             hint = f"{e.ctx.command_path} --help" if e.ctx is not None else f"{PROG} --help"
             click.echo(f"Try '{hint}' for help.", err=True)
             sys.exit(e.exit_code)
         except click.ClickException as e:
-            _error(e.format_message())
+            error(e.format_message())
             sys.exit(e.exit_code)
         except (click.exceptions.Abort, KeyboardInterrupt):
             sys.exit(INTERRUPTED)
@@ -223,15 +223,15 @@ def convert(source, target, report, preview, verbose, quiet, progress, output_fo
     if progress is None:
         progress = not quiet and _size(source) >= PROGRESS_FROM
     progress = progress and sys.stderr.isatty()  # never into logs and pipes
-    bar = _ProgressBar(source, progress)
+    bar = ProgressBar(source, progress)
     result = _run(lambda: run_conversion(source, target, options, fmt, Extras(report, preview), bar.stage),
                   before_error=bar.close)
     bar.close()
     if not quiet:
         for warning in result.warnings:
-            _say(f"warning: {warning}")
+            say(f"warning: {warning}")
     if verbose:
-        _describe(result, verbose)
+        describe(result, verbose)
 
 
 @main.command(epilog="""\b
@@ -272,26 +272,26 @@ def batch(sources, outdir, jobs, report, preview, recursive, verbose, quiet, pro
     inputs, empty = _run(lambda: input_files(sources, recursive))
     if not quiet:
         for note in empty:
-            _say(f"warning: {note}")
+            say(f"warning: {note}")
     _run(lambda: prepare_output_dir(outdir))
     tasks = plan(inputs, outdir, fmt, report, preview)
-    bar = _FilesBar(len(tasks), (not quiet if progress is None else progress) and sys.stderr.isatty())
+    bar = FilesBar(len(tasks), (not quiet if progress is None else progress) and sys.stderr.isatty())
 
     def done(outcome):
         if not quiet:
             bar.say([f"warning: {outcome.source}: {warning}" for warning in outcome.warnings])
         if verbose and outcome.ok:
             bar.say([f"{outcome.source} -> {outcome.target} ({outcome.seconds:.1f} s, process {outcome.process}, "
-                     f"{_count(outcome.threads, 'thread')})"])
+                     f"{count(outcome.threads, 'thread')})"])
         bar.advance()
 
     summary = _run(lambda: run_batch(tasks, options, jobs, done))
     bar.close()
     for outcome in summary.failed:
-        _error(outcome.error)
+        error(outcome.error)
     if not quiet or summary.failed:
         jobs_text = f", {summary.jobs} at a time" if verbose else ""
-        _say(f"{len(summary.converted)} converted, {len(summary.failed)} failed{jobs_text}")
+        say(f"{len(summary.converted)} converted, {len(summary.failed)} failed{jobs_text}")
     sys.exit(1 if summary.failed else 0)
 
 
@@ -348,9 +348,9 @@ def validate(files, schema, quiet):
             where = f"{report.source}:{problem.line}" if problem.line else report.source
             click.echo(f"{where}: {'warning: ' if problem.warning else ''}{problem.message}", err=True)
         if not quiet:
-            verdict = "valid" if report.ok else _count(len(report.problems), "problem")
+            verdict = "valid" if report.ok else count(len(report.problems), "problem")
             if report.warnings:
-                verdict += ", " + _count(len(report.warnings), "warning")
+                verdict += ", " + count(len(report.warnings), "warning")
             click.echo(f"{report.source}: {verdict} (H-Anim rules, {report.checked}; {report.joints} joints)")
     sys.exit(1 if failed else 0)
 
@@ -423,9 +423,9 @@ def schema_fetch(base_url, verbose, quiet):
     from .fetch_schemas import fetch_schemas
     from .validate import cache_dir
 
-    names = _run(lambda: fetch_schemas(base_url, say=_say if verbose else lambda message: None))
+    names = _run(lambda: fetch_schemas(base_url, say=say if verbose else lambda message: None))
     if not quiet:
-        _say(f"{len(names)} files in {cache_dir()}")
+        say(f"{len(names)} files in {cache_dir()}")
 
 
 @schema.command("path", epilog="""\b
@@ -475,63 +475,6 @@ def _size(path: str) -> int:
         return 0
 
 
-class _ProgressBar:
-    """click's progress bar, advanced by each stage's typical share of the time; or nothing."""
-
-    def __init__(self, source: str, active: bool):
-        self._bar = None
-        if active:
-            from .pipeline import STAGES
-
-            self._shares = STAGES
-            self._bar = click.progressbar(length=sum(STAGES.values()), label=os.path.basename(source), file=sys.stderr,
-                                          item_show_func=lambda stage: stage, show_eta=False)
-        self._current = None
-
-    def stage(self, name: str) -> None:
-        if self._bar is None:
-            return
-        done = self._shares[self._current] if self._current else 0
-        self._current = name
-        self._bar.update(done, name)  # the time so far, and the stage now running
-
-    def close(self) -> None:
-        """End the bar's line, full if every stage ran, before anything else is printed."""
-        if self._bar is not None:
-            if self._current == "save":
-                self._bar.update(self._bar.length - self._bar.pos, "done")
-            self._bar.render_finish()
-            self._bar = None
-
-
-class _FilesBar:
-    """A progress bar over a batch's files when active; messages wait for it to finish, so that
-    they do not break its line."""
-
-    def __init__(self, files: int, active: bool):
-        self._bar = click.progressbar(length=files, label="converting", file=sys.stderr) if active and files else None
-        self._held: list[str] = []
-
-    def say(self, messages: list[str]) -> None:
-        if self._bar is None:
-            for message in messages:
-                _say(message)
-        else:
-            self._held += messages
-
-    def advance(self) -> None:
-        if self._bar is not None:
-            self._bar.update(1)
-
-    def close(self) -> None:
-        if self._bar is not None:
-            self._bar.render_finish()
-            self._bar = None
-        for message in self._held:
-            _say(message)
-        self._held = []
-
-
 def _run(action, exit_on_error: bool = True, before_error=lambda: None, passed: tuple = ()):
     """action(), or its error as one line and exit 1 (None without exit_on_error); errors of the
     types in passed are raised to the caller instead."""
@@ -548,60 +491,7 @@ def _run(action, exit_on_error: bool = True, before_error=lambda: None, passed: 
             raise
         message = one_line(e)
     before_error()
-    _error(message)
+    error(message)
     if exit_on_error:
         sys.exit(1)
     return None
-
-
-def _count(count: int, noun: str) -> str:
-    """'1 problem', '2 problems'."""
-    return f"{count} {noun}" if count == 1 else f"{count} {noun}s"
-
-
-def _error(message: str) -> None:
-    click.echo(f"{PROG}: error: {message}", err=True)
-
-
-def _say(message: str) -> None:
-    click.echo(f"{PROG}: {message}", err=True)
-
-
-def _describe(result, verbose: int) -> None:
-    import numpy as np
-
-    from .units import units_text, up_text
-
-    figure, humanoid = result.figure, result.humanoid
-    _say(f"up: {up_text(figure.units)}")
-    _say(f"units: {units_text(figure.units, figure.height)}")
-    placement = result.skeleton.placement
-    turn = np.degrees(np.arctan2(placement[0, 2], placement[0, 0]))
-    _say(f"placed: turned {turn:.0f} degrees about +Y to face +Z, origin on the ground between the feet")
-    _say(f"parts: {len(figure.parts)}, joints: {len(humanoid.joints)}, sites: {len(humanoid.sites)}, "
-         f"H-Anim {humanoid.version}, LOA {humanoid.loa}")
-    if humanoid.skin is not None:
-        counts = np.bincount(np.concatenate([i for i, _ in humanoid.skin.weights.values()]),
-                             minlength=len(humanoid.skin.geometry.points))
-        _say(f"skin: {len(counts)} vertices, {int((counts > 1).sum())} weighed by 2-{counts.max()} joints")
-    if result.motion is not None:
-        motion = result.motion
-        moving = ", ".join(i.joint for i in motion.interpolators)
-        _say(f"animation: {motion.name}, {motion.cycle_interval:g} s, {len(motion.interpolators[0].key)} keys on {moving}")
-        if motion.name == "salute":
-            from .animate import angles_at
-
-            for joint, angles in angles_at(humanoid, motion, 0.5).items():
-                alpha, beta, gamma = angles
-                _say(f"  at the salute {joint}: alpha {alpha:.1f}, beta {beta:.1f}, gamma {gamma:.1f} degrees from rest")
-    height = figure.height
-    for joint in result.skeleton.joints.values():
-        if verbose > 1 or joint.confidence < 0.5:
-            _say(f"  joint {joint.name} ({joint.part}): confidence {joint.confidence:.2f}, |S| {joint.boundary_size}, "
-                 f"r {joint.radius / height:.1%} of the height, {joint.shape}, centre: {joint.method}")
-    from .validate import NO_SCHEMA
-
-    schema = os.path.basename(str(result.schema)) if result.schema else NO_SCHEMA
-    _say(f"checked: H-Anim rules, {schema}")
-    if verbose > 1:
-        _say("seconds: " + ", ".join(f"{stage} {seconds:.2f}" for stage, seconds in result.timings.items()))
