@@ -13,9 +13,9 @@ import numpy as np
 
 from . import tables
 from .constants import tol
-from .geometry import (Line, PointCloud, axis_tip, centre_line, distinct_rows, edge_loops, farthest_point,
-                       fitted_sphere, limb_axis, median_edge, off_axis, open_edges, principal_axis,
-                       section_centre, surface_area)
+from .geometry import (Line, PointCloud, axis_tip, checked_section, distinct_rows, edge_loops, farthest_point,
+                       fitted_centre_line, fitted_sphere, largest_gap, limb_axis, median_edge, off_axis, open_edges,
+                       principal_axis, section_outline, surface_area)
 from .kinematics import UP, least_turn
 from .model import Figure, Joint, Part, Site, Skeleton
 
@@ -41,13 +41,15 @@ class JointRules:
     centroid_trust: float = 0.3  # the confidence of a root joint put at its part's centre, with no spine above
     off_axis: float = 0.2  # a welded seam's middle this many limb radii off its axis was cut beside the ball joint
     end_depth: float = 2.0  # a limb's end: its points this many of its radii from its tip
-    axis_depth: float = 0.8  # an 'axis' centre (the hip) lies this many of the limb's radii in from its end
-    socket_side: float = 0.3  # a shoulder's centre lies this many upper arm radii off its axis, toward the socket
+    axis_depth: float = 0.7  # an 'axis' centre (the hip) lies this many of the limb's radii in from its end
+    socket_side: float = 0.4  # a shoulder's centre lies this many upper arm radii off its axis, toward the socket
     section_reach: float = 2.0  # a cross-section's outline counts this many times S's own extent from its middle
     dorsal_band: float = 0.3  # a toe's joint: the middle of its seam's points in this top fraction of its depth
     flat_above: float = float(np.radians(10))  # a joint above a toe this near (radians) the toe's axis shows no top
     centre_line_sections: int = 29  # cross-sections along a limb through whose middles its centre line runs
     cap_depth: float = 0.5  # a limb's rounded ends, this many of its radii deep, are left out of its centre line
+    bound_limbs: bool = True  # cut back bones longer than limb-proportions.tsv allows
+    arc_gap: float = float(np.radians(120))  # a loose seam's S leaving more of its ring empty than this touches on one side only
 
 
 DEFAULT_RULES = JointRules()
@@ -55,6 +57,8 @@ BALL_SOURCES = ("sphere", "socket", "axis")  # centre_from values of ball joints
 WELD_TOLERANCE = tol.weld  # vertices of two parts this fraction of r0 apart are one welded vertex
 AREA_FACES = 200_000  # standing_height measures the area of up to this many faces, evenly spread
 CONFIDENCE_DIGITS = 3  # a joint's confidence is rounded to this many decimals
+SEAM_WHY = {"welded": "the vertices both parts use", "loop": "the loop of open edges where the parts were cut",
+            "near": "the points within r of the other part"}  # a seam's centre, by the kind of seam
 
 
 def extract_joints(figure: Figure, r0_fraction: float | None = None, rules: JointRules = DEFAULT_RULES) -> Skeleton:
@@ -78,7 +82,8 @@ def extract_joints(figure: Figure, r0_fraction: float | None = None, rules: Join
                 f"{part.name} and {part.parent} do not touch: no vertices within {rules.far_apart_fraction:.0%} of the "
                 f"height; the joint is the mean of the boundary set found with r = {joints[part.name].radius / height:.0%}"
             )
-    joints = within_proportions(joints)
+    if rules.bound_limbs:
+        joints = within_proportions(joints)
     root = _root_joint(figure, joints, warnings, rules)
     joints = {root.part: root, **joints}
     sites = [
@@ -101,7 +106,7 @@ class _Clouds(dict):
         self.origin = figure.mesh.vertices.min(axis=0) if len(figure.mesh.vertices) else np.zeros(3)
         # kept here, not in a cache on the class, which would keep every figure's clouds alive
         self._loops: dict[str, list[np.ndarray]] = {}
-        self._lines: dict[str, Line] = {}
+        self._lines: dict[str, tuple[Line, int]] = {}
 
     def __missing__(self, name: str) -> PointCloud:
         cloud = PointCloud.of(self.figure.mesh.vertices[self.figure.parts[name].vertices], self.cell, self.origin)
@@ -120,9 +125,14 @@ class _Clouds(dict):
         """The part's centre line, as a point on it and its direction."""
         if name not in self._lines:
             mesh, rules = self.figure.mesh, self.rules
-            self._lines[name] = centre_line(mesh.vertices, mesh.triangles(self.figure.parts[name].faces),
-                                            self[name].points, rules.cap_depth, rules.centre_line_sections)
-        return self._lines[name]
+            self._lines[name] = fitted_centre_line(mesh.vertices, mesh.triangles(self.figure.parts[name].faces),
+                                                   self[name].points, rules.cap_depth, rules.centre_line_sections)
+        return self._lines[name][0]
+
+    def fitted(self, name: str) -> bool:
+        """Whether the part's centre line runs through its closed sections, not its principal axis."""
+        self.line(name)
+        return self._lines[name][1] > 0
 
 
 def seam_r0(figure: Figure, part: Part, height: float, rules: JointRules = DEFAULT_RULES) -> float:
@@ -147,10 +157,18 @@ def boundary_set(child: PointCloud, parent: PointCloud, r0: float, child_loops: 
     """The points of S, for the smallest r = r0 * 2^k that gives it, that r, and whether
     coincident vertices close the seam: those vertices, else the loop of open edges nearest the
     other part (seam_loops), else any vertices within r."""
+    points, r, kind = seam_search(child, parent, r0, child_loops, parent_loops, rules)
+    return points, r, kind == "welded"
+
+
+def seam_search(child: PointCloud, parent: PointCloud, r0: float, child_loops: list[np.ndarray] = (),
+                parent_loops: list[np.ndarray] = (),
+                rules: JointRules = DEFAULT_RULES) -> tuple[np.ndarray, float, str]:
+    """boundary_set's points and r, and which kind of seam gave them: 'welded', 'loop' or 'near'."""
     cells = rules.max_cell_reach
     shared = distinct_rows(parent.near(child.points, r0 * tol.weld, cells))
     if len(shared) >= rules.min_points:
-        return shared, r0, True
+        return shared, r0, "welded"
     anywhere = _growing(lambda r: np.r_[parent.near(child.points, r, cells), child.near(parent.points, r, cells)],
                         r0, rules.widest_search * r0, rules.enough_points)
     reach = rules.rim_reach * anywhere[1]
@@ -158,8 +176,8 @@ def boundary_set(child: PointCloud, parent: PointCloud, r0: float, child_loops: 
     if loops:
         points = distinct_rows(np.concatenate(loops))
         if len(points) >= rules.min_points:
-            return points, anywhere[1], False
-    return *anywhere, False
+            return points, anywhere[1], "loop"
+    return *anywhere, "near"
 
 
 def seam_loops(loops: list[np.ndarray], other: PointCloud, reach: float) -> list[np.ndarray]:
@@ -191,24 +209,73 @@ def welded_vertices(figure: Figure, child: str, parent: str) -> np.ndarray:
 
 def _boundary_joint(clouds: _Clouds, child: str, parent: str, name: str, r0: float,
                     above: np.ndarray | None = None) -> Joint:
-    """The joint between child and parent: from their welded vertices, else from boundary_set,
-    and from the child's centre_from where that applies and gives a centre."""
+    """The joint between child and parent: from their welded vertices, else from seam_search, and
+    from the child's centre_from where that applies and its checks pass; its why says which."""
     rules = clouds.rules
     # a welded seam is told by the faces alone: no search, and no KD-tree, is needed
-    points, r = distinct_rows(clouds.figure.mesh.vertices[welded_vertices(clouds.figure, child, parent)]), r0
-    closed = len(points) >= rules.min_points
-    if not closed:
-        points, r, closed = boundary_set(clouds[child], clouds[parent], r0, clouds.loops(child), clouds.loops(parent),
-                                         rules)
+    points, r, kind = distinct_rows(clouds.figure.mesh.vertices[welded_vertices(clouds.figure, child, parent)]), r0, "welded"
+    if len(points) < rules.min_points:
+        points, r, kind = seam_search(clouds[child], clouds[parent], r0, clouds.loops(child), clouds.loops(parent), rules)
+    closed = kind == "welded"
     shape, confidence = judge_boundary(points, r, r0, rules)
-    centre, method = points.mean(axis=0), "welded" if closed else "boundary"
+    centre, method, why = points.mean(axis=0), "welded" if closed else "boundary", SEAM_WHY[kind]
+    if not closed:
+        arc = _arc_section(clouds, child, parent, points)
+        if arc is not None:
+            centre, method, why = arc, "section", "seam: the boundary set covers an arc only; the parent's section"
     how = clouds.figure.parts[child].centre_from
     if how != "seam" and (not closed or _cut_beside_ball(clouds, child, points, how)):
-        found = _centre_from(clouds, child, parent, points, how, above)
+        found, reason = _centre_from(clouds, child, parent, points, how, above)
         if found is not None:
-            centre, method = found, how
+            centre, method, why = found, how, reason
+        else:
+            why = f"{how}: fallback, {reason}"
     return Joint(part=child, name=name, centre=centre, radius=r, boundary_size=len(points),
-                 method=method, shape=shape, confidence=confidence, boundary=points)
+                 method=method, shape=shape, confidence=confidence, boundary=points, why=why)
+
+
+def _arc_section(clouds: _Clouds, child: str, parent: str, seam: np.ndarray) -> np.ndarray | None:
+    """Where the boundary set leaves more than rules.arc_gap of its ring empty round the parent's
+    closed section through it (the parts touch on one side only), the child lies mostly beyond the
+    seam, the parent's axis passes through the section and its centre lies within the set's reach
+    of its middle: that centre; else None."""
+    if not clouds.rules.arc_gap < 2 * np.pi:
+        return None
+    across, middle = _across(clouds, child, parent), seam.mean(axis=0)
+    # a part set into a larger one (an eye in the head) touches it round a patch, not across a
+    # ring of the parent's: most of it does not lie beyond the seam
+    if not np.mean((clouds[child].points - middle) @ across > 0) > 0.5:
+        return None
+    centre, _ = _section(clouds, parent, seam, across)
+    if centre is None or not largest_gap(seam, centre, across) > clouds.rules.arc_gap:
+        return None
+    # nor where the plane cuts a cap off the parent's side (a collar on the chest), away from its axis
+    line_middle, line_axis = clouds.line(parent)
+    offset = centre - line_middle
+    if not np.linalg.norm(offset - (offset @ line_axis) * line_axis) <= _section_radius(clouds, parent, seam, across, centre):
+        return None
+    return centre if np.linalg.norm(centre - middle) <= np.linalg.norm(seam - middle, axis=1).max() else None
+
+
+def _section_radius(clouds: _Clouds, parent: str, seam: np.ndarray, across: np.ndarray, centre: np.ndarray) -> float:
+    """The median distance from centre of the parent's section outline through the seam."""
+    mesh, middle = clouds.figure.mesh, seam.mean(axis=0)
+    reach = clouds.rules.section_reach * float(np.linalg.norm(seam - middle, axis=1).max())
+    outline = section_outline(mesh.vertices, mesh.triangles(clouds.figure.parts[parent].faces), middle, across, reach)
+    return float(np.median(np.linalg.norm(outline.reshape(-1, 3) - centre, axis=1)))
+
+
+def _across(clouds: _Clouds, child: str, parent: str) -> np.ndarray:
+    """The unit direction from the parent's points' middle to the child's: square to their seam."""
+    across = clouds[child].points.mean(axis=0) - clouds[parent].points.mean(axis=0)
+    return across / np.linalg.norm(across)
+
+
+def _section(clouds: _Clouds, parent: str, seam: np.ndarray, across: np.ndarray) -> tuple[np.ndarray | None, str]:
+    """geometry.checked_section of the parent by the plane through the seam's middle square to across."""
+    mesh, middle = clouds.figure.mesh, seam.mean(axis=0)
+    reach = clouds.rules.section_reach * float(np.linalg.norm(seam - middle, axis=1).max())
+    return checked_section(mesh.vertices, mesh.triangles(clouds.figure.parts[parent].faces), middle, across, reach)
 
 
 def _cut_beside_ball(clouds: _Clouds, child: str, seam: np.ndarray, how: str) -> bool:
@@ -222,25 +289,54 @@ def _cut_beside_ball(clouds: _Clouds, child: str, seam: np.ndarray, how: str) ->
 
 
 def _centre_from(clouds: _Clouds, child: str, parent: str, seam: np.ndarray, how: str,
-                 above: np.ndarray | None = None) -> np.ndarray | None:
+                 above: np.ndarray | None = None) -> tuple[np.ndarray | None, str]:
     """The joint's centre as the part's centre_from (poser-parts.tsv) has it, from the seam S, the
-    two parts' geometry and the parent's own joint (above); None when these give none."""
+    two parts' geometry and the parent's own joint (above), and what its check found; None and
+    why not when the check fails."""
     middle, rules = seam.mean(axis=0), clouds.rules
-    if how == "dorsal":
-        return None if above is None else dorsal_centre(seam, clouds[child].points, above, clouds.line(child), rules)
-    if how == "ends":
-        return hinge_centre(clouds[parent].points, clouds[child].points, _near_end(clouds, child, middle),
-                            (clouds.line(parent), clouds.line(child)))
     if how == "section":
-        mesh = clouds.figure.mesh
-        across = clouds[child].points.mean(axis=0) - clouds[parent].points.mean(axis=0)
-        reach = rules.section_reach * float(np.linalg.norm(seam - middle, axis=1).max())
-        return section_centre(mesh.vertices, mesh.triangles(clouds.figure.parts[parent].faces), middle, across, reach)
+        centre, reason = _section(clouds, parent, seam, _across(clouds, child, parent))
+        return centre, reason or "the parent's closed section through the seam"
+    if how == "dorsal":
+        if above is None:
+            return None, "no joint above the foot"
+        if len(seam) < rules.min_points:
+            return None, f"fewer than {rules.min_points} seam points"
+        centre = dorsal_centre(seam, clouds[child].points, above, clouds.line(child), rules)
+        return centre, "the top of the seam" if centre is not None else "the ankle lies along the toe"
+    if how == "ends":
+        return _hinge(clouds, child, parent, middle)
     near = _near_end(clouds, child, middle)
+    if how in ("socket", "sphere") and _end_points(clouds[child].points, near, clouds.line(child), rules) < rules.min_points:
+        return None, f"fewer than {rules.min_points} points at the limb's end"
+    if how == "axis" and not clouds.fitted(child):
+        return None, "the limb's axis is not fitted: too few closed sections"
     if how == "socket":
-        return socket_centre(clouds[child].points, near, clouds.line(child),
-                             clouds[clouds.figure.root.name].points.mean(axis=0), rules)
-    return limb_end_centre(clouds[child].points, near, how, clouds.line(child), rules)
+        centre = socket_centre(clouds[child].points, near, clouds.line(child),
+                               clouds[clouds.figure.root.name].points.mean(axis=0), rules)
+    else:
+        centre = limb_end_centre(clouds[child].points, near, how, clouds.line(child), rules)
+    return centre, {"socket": "the arm's end fits a ball; toward the socket", "sphere": "the limb's end fits a ball",
+                    "axis": "on the limb's axis below its end"}[how] if centre is not None else "no sphere fits the limb's end"
+
+
+def _hinge(clouds: _Clouds, child: str, parent: str, middle: np.ndarray) -> tuple[np.ndarray | None, str]:
+    """hinge_centre, where both bones' axes are fitted and the hinge lies within rules.end_depth
+    of the child's radii from the seam's middle."""
+    if not (clouds.fitted(parent) and clouds.fitted(child)):
+        return None, "a bone's axis is not fitted: too few closed sections"
+    near = _near_end(clouds, child, middle)
+    centre = hinge_centre(clouds[parent].points, clouds[child].points, near, (clouds.line(parent), clouds.line(child)))
+    radius = limb_axis(clouds[child].points, near, clouds.line(child))[3]
+    if not np.linalg.norm(centre - middle) <= clouds.rules.end_depth * radius:
+        return None, "the bones' tips meet beyond the limb"
+    return centre, "where the bones' tips meet"
+
+
+def _end_points(points: np.ndarray, near: np.ndarray, line: Line, rules: JointRules) -> int:
+    """How many of the limb's points lie within rules.end_depth radii of its end nearer ``near``."""
+    _, _, along, radius = limb_axis(points, near, line)
+    return int(np.sum(along > along.max() - rules.end_depth * radius))
 
 
 def dorsal_centre(seam: np.ndarray, points: np.ndarray, above: np.ndarray, line: Line | None = None,

@@ -17,6 +17,9 @@ from .constants import tol
 Line = tuple[np.ndarray, np.ndarray]  # a point on a line, and its unit direction
 
 MEDIAN_EDGE_POLYGONS = 4096  # median_edge measures up to this many polygons, evenly spread
+MAX_OPENINGS = 1  # a section's outline that the mesh's holes open more often than this is not closed
+OPENING_SEGMENTS = 2  # an opening wider than this many of the outline's longest segments is no hole
+MIN_SECTIONS = 3  # a centre line runs through at least this many closed sections, or is the principal axis
 SPHERE_UNKNOWNS = 4  # a sphere's centre and radius: the fewest points that fix one, and their rank
 _KEY_SPAN = 1 << 20  # grid cells per axis that a cell's key can tell apart
 
@@ -120,11 +123,48 @@ def section_outline(vertices: np.ndarray, triangles: np.ndarray, origin: np.ndar
                     reach: float = np.inf) -> np.ndarray:
     """The segments (k x 2 x 3) where the plane through origin square to normal cuts the
     triangles, those whose middles lie within reach of origin; none when normal has no length."""
+    return _reached_section(vertices, triangles, origin, normal, reach)[0]
+
+
+def _reached_section(vertices: np.ndarray, triangles: np.ndarray, origin: np.ndarray, normal: np.ndarray,
+                     reach: float) -> tuple[np.ndarray, np.ndarray]:
+    """section_outline's segments and the mesh edge each of their ends lies on (k x 2 x 2)."""
     length = float(np.linalg.norm(normal))
     if not length > 0:
-        return np.empty((0, 2, 3))
-    segments, _ = plane_cut(vertices, triangles, origin, normal / length)
-    return segments[np.linalg.norm(segments.mean(axis=1) - origin, axis=1) <= reach]
+        return np.empty((0, 2, 3)), np.empty((0, 2, 2), dtype=np.int64)
+    segments, edges = plane_cut(vertices, triangles, origin, normal / length)
+    near = np.linalg.norm(segments.mean(axis=1) - origin, axis=1) <= reach
+    return segments[near], edges[near]
+
+
+def is_closed(edges: np.ndarray) -> bool:
+    """Whether a section's outline closes: every mesh edge the plane crosses is crossed by both
+    faces that share it (edges: k x 2 x 2, the edge each segment's ends lie on)."""
+    if not len(edges):
+        return False
+    _, faces_crossing = np.unique(edges.reshape(-1, 2), axis=0, return_counts=True)
+    return bool(np.all(faces_crossing == 2))
+
+
+def checked_section(vertices: np.ndarray, triangles: np.ndarray, origin: np.ndarray, normal: np.ndarray,
+                    reach: float = np.inf) -> tuple[np.ndarray | None, str]:
+    """section_centre, and '' when its outline closes: but for at most one opening (a mesh's
+    small hole) no wider than OPENING_SEGMENTS of its longest segments; else None and why not."""
+    segments, edges = _reached_section(vertices, triangles, origin, normal, reach)
+    if not len(segments):
+        return None, "the plane misses the parent"
+    keys, faces_crossing = np.unique(edges.reshape(-1, 2), axis=0, return_counts=True)
+    centre = outline_centre(segments)
+    if np.sum(faces_crossing == 1) > 2 * MAX_OPENINGS or centre is None:
+        return None, "outline not closed"
+    if np.any(faces_crossing == 1):
+        span = int(keys.max()) + 1
+        crossed = edges.reshape(-1, 2).astype(np.int64) @ [span, 1]
+        ends = segments.reshape(-1, 3)[np.isin(crossed, keys[faces_crossing == 1].astype(np.int64) @ [span, 1])]
+        longest = np.linalg.norm(segments[:, 1] - segments[:, 0], axis=1).max()
+        if not np.linalg.norm(ends[0] - ends[-1]) <= OPENING_SEGMENTS * longest:
+            return None, "outline not closed: its opening is wider than a hole"
+    return centre, ""
 
 
 def outline_centre(segments: np.ndarray) -> np.ndarray | None:
@@ -152,10 +192,16 @@ def centre_line(vertices: np.ndarray, triangles: np.ndarray, points: np.ndarray,
     """The line (middle, unit direction) through the area centres of ``sections`` closed sections
     of the surface square to the points' principal axis, ``cap_depth`` radii in from either end;
     the principal axis when fewer than three sections close."""
+    return fitted_centre_line(vertices, triangles, points, cap_depth, sections)[0]
+
+
+def fitted_centre_line(vertices: np.ndarray, triangles: np.ndarray, points: np.ndarray, cap_depth: float,
+                       sections: int) -> tuple[Line, int]:
+    """centre_line, and how many closed sections it runs through (0 for the principal axis)."""
     middle, axis, along, radius = limb_axis(points, points.mean(axis=0))
     cap = cap_depth * radius
     if not along.max() - along.min() > 2 * cap:
-        return middle, axis
+        return (middle, axis), 0
     # each plane looks only at the triangles that reach across its depth, or all but reach it
     depths = (vertices[triangles] - middle) @ axis
     nearest, farthest = depths.min(axis=1), depths.max(axis=1)
@@ -165,15 +211,14 @@ def centre_line(vertices: np.ndarray, triangles: np.ndarray, points: np.ndarray,
         across = triangles[(nearest <= depth + slack) & (farthest >= depth - slack)]
         segments, edges = plane_cut(vertices, across, middle + depth * axis, axis)
         # on a closed section every edge the plane crosses is crossed by both faces that share it
-        _, faces_crossing = np.unique(edges.reshape(-1, 2), axis=0, return_counts=True)
-        centre = outline_centre(segments) if len(segments) and np.all(faces_crossing == 2) else None
+        centre = outline_centre(segments) if is_closed(edges) else None
         if centre is not None:
             centres.append(centre)
-    if len(centres) < 3:
-        return middle, axis
+    if len(centres) < MIN_SECTIONS:
+        return (middle, axis), 0
     centres = np.array(centres)
     middle = centres.mean(axis=0)
-    return middle, np.linalg.svd(centres - middle, full_matrices=False)[2][0]
+    return (middle, np.linalg.svd(centres - middle, full_matrices=False)[2][0]), len(centres)
 
 
 # Axes and spheres
@@ -211,6 +256,17 @@ def off_axis(points: np.ndarray, near: np.ndarray, point: np.ndarray, line: Line
     middle, axis, _, radius = limb_axis(points, near, line)
     offset = point - middle
     return float(np.linalg.norm(offset - (offset @ axis) * axis)) / radius
+
+
+def largest_gap(points: np.ndarray, centre: np.ndarray, normal: np.ndarray) -> float:
+    """The widest angle (radians) around centre, in the plane square to the unit normal, that no
+    point's direction falls in: 2 pi for no point, near 0 for a whole ring."""
+    across = np.linalg.svd(np.eye(3) - np.outer(normal, normal))[0][:, :2]
+    flat = (points - centre) @ across
+    angles = np.sort(np.arctan2(flat[:, 1], flat[:, 0]))
+    if not len(angles):
+        return 2 * np.pi
+    return float(np.diff(np.r_[angles, angles[0] + 2 * np.pi]).max())
 
 
 def fitted_sphere(points: np.ndarray) -> np.ndarray | None:

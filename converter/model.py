@@ -132,6 +132,7 @@ class Joint:
     shape: str = "ring"
     confidence: float = 1.0
     boundary: np.ndarray | None = None  # the points of S: where the part meets its parent
+    why: str = ""  # which rule gave the centre and why, or why a rule fell back to the seam
 
     @property
     def on_loose_seam(self) -> bool:

@@ -2,7 +2,9 @@
 
 Rows come from the skeleton after the whole pipeline, so centres are in the output's frame:
 metres, Y up, the figure facing +Z with its origin on the ground between the feet.  r and |S|
-are the boundary set's radius and size (extract_joints), so a user can see which joints to check.
+are the boundary set's radius and size (extract_joints), so a user can see which joints to check;
+method is the rule that gave the centre, and why says what it went by, or why a shape rule fell
+back to the seam (e.g. "section: fallback, outline not closed").
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ from .model import Skeleton
 from .pipeline import Result, write_atomically
 
 REPORT_FORMATS = (".json", ".csv")
-COLUMNS = ("joint", "part", "x", "y", "z", "r", "S", "shape", "confidence", "method")
+COLUMNS = ("joint", "part", "x", "y", "z", "r", "S", "shape", "confidence", "method", "why")
 FRAME = "metres, Y up, facing +Z, origin on the ground between the feet"
 
 
@@ -35,6 +37,7 @@ def joint_rows(skeleton: Skeleton) -> list[dict]:
             "shape": joint.shape,
             "confidence": float(joint.confidence),
             "method": joint.method,
+            "why": joint.why,
         }
         for joint in skeleton.joints.values()
     ]

@@ -1,4 +1,4 @@
-"""--report: each joint's part, centre, r, |S|, shape and confidence, as JSON or CSV."""
+"""--report: each joint's part, centre, r, |S|, shape, confidence, method and why, as JSON or CSV."""
 
 from __future__ import annotations
 
@@ -33,21 +33,24 @@ def test_json_report_is_the_skeleton(tmp_path, young):
     joints = list(result.skeleton.joints.values())
     assert [row["joint"] for row in document["joints"]] == [j.name for j in joints]
     for row, joint in zip(document["joints"], joints):
-        assert set(row) == {"joint", "part", "x", "y", "z", "r", "S", "shape", "confidence", "method"}
+        assert set(row) == {"joint", "part", "x", "y", "z", "r", "S", "shape", "confidence", "method", "why"}
         assert row["part"] == joint.part
         assert [row["x"], row["y"], row["z"]] == pytest.approx(joint.centre.tolist(), abs=1e-12)
         assert row["r"] == pytest.approx(joint.radius, abs=1e-12)
         assert (row["S"], row["shape"], row["confidence"]) == (joint.boundary_size, joint.shape, joint.confidence)
-        assert row["method"] == joint.method
+        assert row["method"] == joint.method and row["why"] == joint.why and row["why"]
     assert any(row["confidence"] < 0.5 for row in document["joints"]), "this figure has doubtful joints"
     # unwelded shoulders and hips lie in the upper arms' and thighs' ends (Young's thighs, reaching
-    # into the buttock, cut back to a human's length), elbows between the bones' tips, wrists in the
-    # forearms' cross-sections, the toes at the tops of their seams
+    # into the buttock, cut back to a human's length), knees between the bones' tips, elbows on
+    # their seams, wrists where the hand touches the forearm on one side only in the forearms'
+    # cross-sections, the toes at the tops of their seams
     methods = {row["part"]: row["method"] for row in document["joints"]}
+    why = {row["part"]: row["why"] for row in document["joints"]}
     assert methods["lShldr"] == methods["rShldr"] == "socket", methods
     assert methods["lThigh"] == "axis cut to 1.25 x lShin" and methods["rThigh"] == "axis cut to 1.25 x rShin", methods
-    assert methods["lForeArm"] == "ends", methods
-    assert methods["lHand"] == "section" and methods["lToe"] == "dorsal", methods
+    assert methods["lShin"] == "ends" and methods["lForeArm"] == "boundary", methods
+    assert methods["lHand"] == "section" and why["lHand"].startswith("seam: the boundary set covers an arc"), why
+    assert methods["lToe"] == "dorsal" and why["lToe"] == "the top of the seam", why
 
 
 def test_centres_are_in_the_outputs_frame(tmp_path, young):
@@ -59,7 +62,7 @@ def test_centres_are_in_the_outputs_frame(tmp_path, young):
                for j in etree.parse(str(out)).getroot().iter("HAnimJoint") if j.get("USE") is None}
     with open(report, newline="") as f:
         rows = list(csv.DictReader(f))
-    assert list(rows[0]) == ["joint", "part", "x", "y", "z", "r", "S", "shape", "confidence", "method"]
+    assert list(rows[0]) == ["joint", "part", "x", "y", "z", "r", "S", "shape", "confidence", "method", "why"]
     assert len(rows) == 17
     for row in rows:
         centre = np.array([float(row["x"]), float(row["y"]), float(row["z"])])
