@@ -2,17 +2,23 @@
 
     python bench/accuracy.py [--out bench/accuracy.md] [--csv bench/accuracy.csv] [--quick]
 
-For every figure in ../shared/models and samples/, and for posed and unwelded variants of them,
-each joint's distance to its authored (or generated) centre in % of the figure's height: the
-median and the worst joint per figure, and pooled over every joint of the shared figures'
-cases, for
+Writes, in this order:
+
+1. leave-one-figure-out (bench/loo.py), the headline: each shared figure scored with every rule
+   and tuned constant chosen on the other figures, against the literal method;
+2. the robustness suite (bench/robustness.py): how far each variant of every shared figure
+   (decimated, subdivided, re-cut, gapped, noisy, reshaped) moves each joint class's median;
+3. in-sample: every figure in ../shared/models and samples/, and posed and unwelded variants of
+   them, with the rules as shipped, each joint's distance to its authored (or generated) centre in
+   % of the figure's height, the median and the worst joint per figure, and pooled over every
+   joint of the shared figures' cases, for
 
   (a) the literal method, implemented here as the reference: r0 = 1 % of the height, doubled
       until the boundary set S is not empty, centre = mean of S;
   (b) the project's method, converter.extract_joints.
 
 Shared figures are posed rigidly about their true joints with the project's own poser; the
-synthetic ones are generated in the posture, welded and unwelded.
+synthetic ones are generated in the posture, welded and unwelded. --quick leaves out 1, 2 and the postures.
 """
 
 from __future__ import annotations
@@ -25,19 +31,15 @@ import sys
 from pathlib import Path
 
 import numpy as np
-from scipy.spatial import cKDTree
 
-REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO))
-sys.path.insert(0, str(REPO / "tests"))  # the test-support package: figure generators
+from scoring import REPO, errors, literal_centres, project_centres, shared_figures  # noqa: E402 (puts the repo on the path)
 
-from converter.extract_joints import extract_joints  # noqa: E402
+import loo  # noqa: E402
+import robustness  # noqa: E402
 from converter.formats import obj  # noqa: E402
 from converter.map_parts import map_parts  # noqa: E402
 from support import synthetic  # noqa: E402
 from support.variants import POSTURES, posed_figure, skeleton_from, unwelded  # noqa: E402
-
-SHARED = REPO.parent / "shared"
 
 
 @dataclasses.dataclass
@@ -50,57 +52,18 @@ class Case:
     shared: bool = False  # one of ../shared/models, or posed or unwelded from one
 
 
-def literal_centres(figure) -> dict[str, np.ndarray]:
-    """The paper's method to the letter: S = child vertices within r of the parent, and parent
-    vertices within r of the child; r = 1 % of the height, doubled until S is not empty."""
-    vertices = figure.mesh.vertices
-    height = float(np.ptp(vertices[:, 1]))
-    trees = {name: cKDTree(vertices[part.vertices]) for name, part in figure.parts.items()}
-    centres = {}
-    for part in figure.parts.values():
-        if part.parent is None:
-            continue
-        child, parent = figure.parts[part.name].vertices, figure.parts[part.parent].vertices
-        r = 0.01 * height
-        while True:
-            near_child = child[trees[part.parent].query(vertices[child], distance_upper_bound=r)[0] < r]
-            near_parent = parent[trees[part.name].query(vertices[parent], distance_upper_bound=r)[0] < r]
-            boundary = np.union1d(near_child, near_parent)
-            if len(boundary):
-                break
-            r *= 2
-        centres[part.name] = vertices[boundary].mean(axis=0)
-    return centres
-
-
-def project_centres(figure) -> dict[str, np.ndarray]:
-    skeleton = extract_joints(figure)
-    return {name: joint.centre for name, joint in skeleton.joints.items()}
-
-
-def errors(centres: dict[str, np.ndarray], case: Case) -> dict[str, float]:
-    return {part: float(np.linalg.norm(centres[part] - truth) / case.height * 100) for part, truth in case.truth.items()}
-
-
 def shared_cases(postures: list[str]) -> list[Case]:
     cases = []
-    for folder in sorted((SHARED / "models").iterdir()) if (SHARED / "models").is_dir() else []:
-        truth_file = folder / "truth.json"
-        if not truth_file.exists():
-            continue
-        truth = json.loads(truth_file.read_text())
-        figure = map_parts(obj.read(folder / f"{folder.name}.obj"))
-        skip = set(truth.get("skip", []))
-        centres = {p: np.array(c) for p, c in truth["joints"].items()}
-        scored = lambda c: {p: v for p, v in c.items() if p not in skip and p in figure.parts}  # noqa: E731
-        cases.append(Case(folder.name, "rest", figure, scored(centres), truth["height"], shared=True))
+    for shared in shared_figures():
+        figure, scored = shared.figure, shared.scored_truth()
+        cases.append(Case(shared.name, "rest", figure, scored, shared.height, shared=True))
         if _is_welded(figure):
             loose = map_parts(unwelded(figure))
-            cases.append(Case(folder.name, "unwelded", loose, scored(centres), truth["height"], shared=True))
-        skeleton = skeleton_from(centres, centres.get("hip", figure.mesh.vertices.mean(axis=0)), figure)
+            cases.append(Case(shared.name, "unwelded", loose, scored, shared.height, shared=True))
+        skeleton = skeleton_from(shared.truth, shared.truth.get("hip", figure.mesh.vertices.mean(axis=0)), figure)
         for name in postures:
             posed, moved = posed_figure(figure, skeleton, POSTURES[name])
-            cases.append(Case(folder.name, name, posed, scored(moved), truth["height"], shared=True))
+            cases.append(Case(shared.name, name, posed, shared.scored_truth(moved), shared.height, shared=True))
     return cases
 
 
@@ -139,22 +102,30 @@ def run(cases: list[Case]) -> tuple[list[dict], dict[str, list[float]]]:
     every joint of the shared figures' cases, pooled."""
     rows, pooled = [], {"literal": [], "project": []}
     for case in cases:
-        row = {"figure": case.figure, "variant": case.variant}
-        for method, centres in (("literal", literal_centres(case.mesh_figure)), ("project", project_centres(case.mesh_figure))):
-            # rounded, so that left and right, equal but for the last digits, do not swap places between machines
-            found = {part: round(error, 6) for part, error in errors(centres, case).items()}
-            worst = max(found, key=found.get)
-            row[f"{method} median"] = round(float(np.median(list(found.values()))), 6)
-            row[f"{method} worst"] = found[worst]
-            row[f"{method} worst joint"] = worst
-            if case.shared:
-                pooled[method] += found.values()
-        rows.append(row)
+        found = {"literal": errors(literal_centres(case.mesh_figure), case.truth, case.height),
+                 "project": errors(project_centres(case.mesh_figure), case.truth, case.height)}
+        rows.append(row_of(case.figure, case.variant, found))
+        if case.shared:
+            for method in pooled:
+                pooled[method] += found[method].values()
     return rows, pooled
 
 
+def row_of(figure: str, variant: str, found: dict[str, dict[str, float]]) -> dict:
+    """A table row: each method's median, worst joint and its name."""
+    row = {"figure": figure, "variant": variant}
+    for method, errors_here in found.items():
+        # rounded, so that left and right, equal but for the last digits, do not swap places between machines
+        rounded = {part: round(error, 6) for part, error in errors_here.items()}
+        worst = max(rounded, key=rounded.get)
+        row[f"{method} median"] = round(float(np.median(list(rounded.values()))), 6)
+        row[f"{method} worst"] = rounded[worst]
+        row[f"{method} worst joint"] = worst
+    return row
+
+
 def pooled_summary(pooled: dict[str, list[float]]) -> str:
-    """The shared figures' joints of every case together, the figure the method's changes are judged by."""
+    """The shared figures' joints of every case together."""
     lines = ["| pooled shared-figure joints | count | median | mean | above 2.5 % | worst |", "|---|---|---|---|---|---|"]
     for method, found in pooled.items():
         e = np.array(found)
@@ -173,21 +144,34 @@ def markdown(rows: list[dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def generalization() -> tuple[str, list[dict]]:
+    """The leave-one-out and robustness sections, and the left-out figures' rows."""
+    figures = shared_figures()
+    if not figures:
+        return "", []
+    text, folds = loo.report(figures)
+    rows = [row_of(f.figure, "left out", {"literal": f.literal, "project": f.found}) for f in folds]
+    moved = robustness.markdown(*robustness.run(figures))
+    return ("## Leave one figure out\n\n" + text + "\n## Robustness: how far each variant moves each class's "
+            "median (points of the height)\n\n" + moved + "\n"), rows
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", default=str(REPO / "bench" / "accuracy.md"))
     parser.add_argument("--csv", default=str(REPO / "bench" / "accuracy.csv"))
-    parser.add_argument("--quick", action="store_true", help="rest poses only")
+    parser.add_argument("--quick", action="store_true", help="in-sample rest poses only")
     args = parser.parse_args(argv)
     postures = [] if args.quick else list(POSTURES)
+    head, left_out = ("", []) if args.quick else generalization()
     rows, pooled = run(shared_cases(postures) + sample_cases(postures))
-    table = markdown(rows) + "\n" + pooled_summary(pooled)
+    table = head + "## In sample, with the rules as shipped\n\n" + markdown(rows) + "\n" + pooled_summary(pooled)
     print(table)
     Path(args.out).write_text("Joint error in % of the figure's height (median, worst joint).\n\n" + table)
     with open(args.csv, "w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=list(rows[0]))
         writer.writeheader()
-        writer.writerows(rows)
+        writer.writerows(left_out + rows)
     return 0
 
 
