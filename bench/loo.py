@@ -22,7 +22,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from scoring import SharedFigure, errors, literal_centres, shared_figures  # noqa: E402 (puts the repo on the path)
+from scoring import SharedFigure, emit, errors, literal_centres, shared_figures  # noqa: E402 (puts the repo on the path)
 
 import pelvis  # noqa: E402
 from converter import tables  # noqa: E402
@@ -304,10 +304,7 @@ def main(argv=None) -> int:
     parser.add_argument("--out")
     args = parser.parse_args(argv)
     text, _ = report(shared_figures())
-    print(text)
-    if args.out:
-        with open(args.out, "w") as f:
-            f.write(text)
+    emit(text, args.out)
     return 0
 
 

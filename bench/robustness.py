@@ -14,7 +14,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from scoring import SharedFigure, by_class, errors, project_centres, shared_figures  # noqa: E402 (puts the repo on the path)
+from scoring import SharedFigure, by_class, emit, errors, project_centres, shared_figures  # noqa: E402 (puts the repo on the path)
 
 from converter.extract_joints import DEFAULT_RULES  # noqa: E402
 from converter.map_parts import map_parts  # noqa: E402
@@ -85,10 +85,7 @@ def main(argv=None) -> int:
     parser.add_argument("--variant", action="append", choices=list(VARIANTS))
     args = parser.parse_args(argv)
     table = markdown(*run(shared_figures(), names=args.variant))
-    print(table)
-    if args.out:
-        with open(args.out, "w") as f:
-            f.write(table)
+    emit(table, args.out)
     return 0
 
 

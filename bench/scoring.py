@@ -102,3 +102,10 @@ def by_class(found: dict[str, float]) -> dict[str, list[float]]:
     for part, error in found.items():
         grouped.setdefault(joint_class(part), []).append(error)
     return grouped
+
+
+def emit(text: str, out: str | None = None) -> None:
+    """Print a bench's tables, and write them to out where given."""
+    print(text)
+    if out:
+        Path(out).write_text(text)
