@@ -2,9 +2,10 @@
 
 Rows come from the skeleton after the whole pipeline, so centres are in the output's frame:
 metres, Y up, the figure facing +Z with its origin on the ground between the feet.  r and |S|
-are the boundary set's radius and size (extract_joints), so a user can see which joints to check.
-Numbers keep the X3D document's precision; the source and output are named as the document
-names its source, by file name.
+are the boundary set's radius and size (extract_joints), so a user can see which joints to check;
+method is the rule that gave the centre, and why says what it went by, or why a shape rule fell
+back to the seam (e.g. "section: fallback, outline not closed").  Numbers keep the X3D document's
+precision; the source and output are named as the document names its source, by file name.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ from .pipeline import Result, write_atomically
 from .x3d_fields import COORDINATE_DECIMALS
 
 REPORT_FORMATS = (".json", ".csv")
-COLUMNS = ("joint", "part", "x", "y", "z", "r", "S", "shape", "confidence", "method")
+COLUMNS = ("joint", "part", "x", "y", "z", "r", "S", "shape", "confidence", "method", "why")
 NUMBERS = ("x", "y", "z", "r", "confidence")  # the columns of real numbers, kept to DECIMALS
 DECIMALS = COORDINATE_DECIMALS  # as the X3D document writes the joint centres: micrometres
 FRAME = "metres, Y up, facing +Z, origin on the ground between the feet"
@@ -40,6 +41,7 @@ def joint_rows(skeleton: Skeleton) -> list[dict]:
             "shape": joint.shape,
             "confidence": rounded(joint.confidence),
             "method": joint.method,
+            "why": joint.why,
         }
         for joint in skeleton.joints.values()
     ]
