@@ -10,7 +10,8 @@ import click
 
 from . import __version__
 from .errors import ConversionError
-from .options import ANIMATIONS, FORMATS, REST_POSES, SCHEMA_URL, SKINS, UNITS, UP_AXES, X3D_VERSIONS, Options
+from .options import (ANIMATIONS, FORMATS, KEY_TOLERANCE, MOTION_FILE_SUFFIX, MOTION_NODES, REST_POSES, SCHEMA_URL,
+                      SKINS, UNITS, UP_AXES, X3D_VERSIONS, Options)
 
 PROG = "poser2hanim"
 PROGRESS_FROM = 8 << 20  # bytes of input: smaller files convert in about a second
@@ -107,8 +108,17 @@ CONVERSION_OPTIONS = (
     click.option("--xite-url", metavar="URL", help="For .html: the X_ITE script to load [default: its public CDN]."),
     click.option("--name", help="The humanoid's name (default: from the file name)."),
     click.option("--animation", default=DEFAULTS.animation, show_default=True,
-                 metavar="|".join((*ANIMATIONS, "FILE.json")),
-                 help="The motion: the fitted salute, none, or keyframes from a JSON file (see README)."),
+                 metavar="|".join((*ANIMATIONS, "FILE.json", f"CLIP{MOTION_FILE_SUFFIX}")),
+                 help="The motion: the fitted salute, none, keyframes from a JSON file, or a motion-capture "
+                      "clip retargeted onto the figure (see README)."),
+    # motion capture (--animation CLIP.bvh)
+    click.option("--motion-map", type=click.Path(dir_okay=False), metavar="FILE",
+                 help="With a .bvh clip: TOML or JSON file that names the clip's joints as H-Anim joints."),
+    click.option("--key-tolerance", type=click.FloatRange(min=0), default=KEY_TOLERANCE, show_default=True,
+                 metavar="DEG", help="With a .bvh clip: drop keys that their neighbours reproduce within this many "
+                                     "degrees (the root's path: within DEG % of the height); 0 keeps every frame."),
+    click.option("--motion-node", type=click.Choice(MOTION_NODES), default=DEFAULTS.motion_node, show_default=True,
+                 help="X3D 4.0: the motion as interpolators and ROUTEs, or as one HAnimMotion node."),
     click.option("--format", "output_format", type=click.Choice(FORMATS),
                  help="The encoding where no file name gives one: OUT - (standard output) of convert, "
                       "every output of batch [default: x3d]."),
@@ -126,15 +136,26 @@ def conversion_options(command):
 
 
 def _options(fmt: str, units, up, part_map, schema, x3d_version, skin, smooth_weights, rest_pose, xite_url, name,
-             animation) -> Options:
+             animation, motion_map, key_tolerance, motion_node) -> Options:
     """The pipeline's Options from the conversion options, after the checks that need several of them."""
     if smooth_weights and skin != "skinned":
         raise click.UsageError("--smooth-weights needs --skin skinned")
     if fmt == "wrl" and x3d_version != WRL_X3D_VERSION:
         raise click.UsageError(".wrl carries H-Anim 1.1 (VRML97): use --x3d-version 3.3")
+    _check_motion_options(animation, motion_map, key_tolerance, motion_node, x3d_version)
     return Options(units=units, up=up, part_map=part_map, schema=schema, name=name, animation=animation,
                    x3d_version=x3d_version, skin=skin, smooth_weights=smooth_weights, xite_url=xite_url,
-                   rest_pose=rest_pose)
+                   rest_pose=rest_pose, motion_map=motion_map, key_tolerance=key_tolerance, motion_node=motion_node)
+
+
+def _check_motion_options(animation, motion_map, key_tolerance, motion_node, x3d_version) -> None:
+    clip = str(animation).lower().endswith(MOTION_FILE_SUFFIX)
+    if motion_map is not None and not clip:
+        raise click.UsageError(f"--motion-map needs --animation CLIP{MOTION_FILE_SUFFIX}")
+    if key_tolerance != KEY_TOLERANCE and not clip:
+        raise click.UsageError(f"--key-tolerance needs --animation CLIP{MOTION_FILE_SUFFIX}")
+    if motion_node != MOTION_NODES[0] and x3d_version != "4.0":
+        raise click.UsageError(f"--motion-node {motion_node} needs --x3d-version 4.0: X3D 3.3 has no HAnimMotion")
 
 
 @main.command(epilog="""\b
@@ -490,7 +511,10 @@ def _describe(result, verbose: int) -> None:
         counts = np.bincount(np.concatenate([i for i, _ in humanoid.skin.weights.values()]),
                              minlength=len(humanoid.skin.geometry.points))
         _say(f"skin: {len(counts)} vertices, {int((counts > 1).sum())} weighed by 2-{counts.max()} joints")
-    if result.motion is not None:
+    if result.motion is not None and result.motion.info:
+        for line in result.motion.info:
+            _say(line)
+    elif result.motion is not None:
         motion = result.motion
         moving = ", ".join(i.joint for i in motion.interpolators)
         _say(f"animation: {motion.name}, {motion.cycle_interval:g} s, {len(motion.interpolators[0].key)} keys on {moving}")

@@ -76,11 +76,12 @@ def _apply_overrides(parts, aliases, path: Path, version: str) -> None:
         )
 
 
-def _load_map_file(path: Path) -> dict:
+def _load_map_file(path: Path, what: str = "part map", holds: str = "'aliases' and 'parts'") -> dict:
+    """A TOML (or, by its .json name, JSON) table of tables: the ``what`` file, which holds ``holds``."""
     try:
         text = path.read_bytes()
     except OSError as e:
-        raise ConversionError(f"cannot read the part map: {e.strerror}", str(path)) from None
+        raise ConversionError(f"cannot read the {what}: {e.strerror}", str(path)) from None
     try:
         if path.suffix.lower() == ".json":
             data = json.loads(text)
@@ -88,9 +89,9 @@ def _load_map_file(path: Path) -> dict:
             data = tomllib.loads(text.decode("utf-8"))
     except (ValueError, UnicodeDecodeError) as e:
         line = getattr(e, "lineno", None)
-        raise ConversionError(f"not a valid part map: {e}", str(path), line) from None
+        raise ConversionError(f"not a valid {what}: {e}", str(path), line) from None
     if not isinstance(data, dict):
-        raise ConversionError("a part map is a table of 'aliases' and 'parts'", str(path))
+        raise ConversionError(f"a {what} is a table of {holds}", str(path))
     return data
 
 

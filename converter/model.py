@@ -246,7 +246,8 @@ class Interpolator:
 
 @dataclass
 class Translation:
-    """Key positions of one joint (the root), as rows (x, y, z) in metres, in the humanoid's frame."""
+    """Key positions of one joint (the root), as rows (x, y, z) in metres, in the humanoid's frame:
+    the joint's translation field (X3D's HAnimJoint translation), its displacement from its rest centre."""
 
     joint: str
     key: np.ndarray
@@ -256,10 +257,45 @@ class Translation:
 @dataclass
 class Motion:
     """A clip: key times are fractions of cycle_interval seconds; rotations are each joint's
-    turn from rest (X3D's HAnimJoint rotation); translations move the root."""
+    turn from rest (X3D's HAnimJoint rotation); translations move the root. frame_time is the
+    sampling of the source (motion capture), None for keyframed motion; info and warnings are
+    what the motion's making found, said at -v and as warnings."""
 
     name: str
     cycle_interval: float
     loop: bool
     interpolators: list[Interpolator]
     translations: list[Translation] = field(default_factory=list)
+    frame_time: float | None = None
+    info: list[str] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
+
+
+@dataclass
+class Clip:
+    """A motion-capture clip as a BVH file holds it, in the file's own units and axes: joints with
+    parents listed first (-1 for the root), each one's offset from its parent, its channels in the
+    file's order and the line that declares it; the End Sites (their joints and offsets); and the
+    frames, one row of every joint's channels in joint order per frame."""
+
+    source: str
+    names: list[str]
+    parents: np.ndarray
+    offsets: np.ndarray
+    channels: list[tuple[str, ...]]
+    lines: list[int]
+    site_parents: np.ndarray
+    site_offsets: np.ndarray
+    frames: np.ndarray
+    frame_time: float
+
+    @property
+    def channel_start(self) -> np.ndarray:
+        """The column of each joint's first channel in frames."""
+        counts = np.array([len(c) for c in self.channels], dtype=np.int64)
+        return np.cumsum(counts) - counts
+
+    @property
+    def duration(self) -> float:
+        """Seconds from the first frame to the last."""
+        return (len(self.frames) - 1) * self.frame_time

@@ -18,6 +18,10 @@ FORMATS = ("x3d", "x3dv", "wrl", "x3dj", "json", "html")  # output encodings, by
 UNITS = ("auto", "m", "dm", "cm", "mm", "in", "pnu")  # auto: the unit that makes a person's height
 UP_AXES = ("y", "z")  # the OBJ's up axis
 SCHEMA_URL = "https://www.web3d.org/specifications/"  # where `schema fetch` finds the official X3D schemas
+# Motion capture (--animation CLIP.bvh)
+MOTION_FILE_SUFFIX = ".bvh"  # an --animation file of this name is a motion-capture clip
+MOTION_NODES = ("interpolators", "hanim-motion")  # X3D 4.0 may carry the motion as one HAnimMotion node instead
+KEY_TOLERANCE = 0.5  # degrees: --key-tolerance's default
 
 
 @dataclass
@@ -35,3 +39,6 @@ class Options:
     smooth_weights: bool = False  # with skinned, blend the weights across the seams
     xite_url: str | None = None  # the X_ITE script an .html page loads (default: its public CDN)
     rest_pose: str = REST_POSES[0]
+    motion_map: str | Path | None = None  # a TOML or JSON file that names a clip's joints as H-Anim joints
+    key_tolerance: float = KEY_TOLERANCE  # degrees (and 0.5 % of the height for the root's path)
+    motion_node: str = MOTION_NODES[0]

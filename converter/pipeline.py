@@ -18,7 +18,7 @@ from typing import Callable
 from lxml import etree
 
 from . import formats
-from .animate import animate, can_salute
+from .animate import MocapSettings, animate, can_salute
 from .build_humanoid import build_humanoid, humanoid_name
 from .errors import ConversionError
 from .extract_joints import extract_joints
@@ -134,14 +134,15 @@ def build(source: str | Path, options: Options, clock: _Clock | None = None) -> 
     document = _Background(x3d_document, humanoid, None, options.x3d_version, None, {"source": Path(source).name})
     clock.start("animate")
     try:
-        motion = animate(humanoid, animation)
+        motion = animate(humanoid, animation, MocapSettings(options.motion_map, options.key_tolerance))
     except BaseException:
         document.join()  # no writer left running behind the error (batch workers go on to the next file)
         raise
     clock.start("write")
     tree = document.result()
     if motion is not None:
-        tree = with_motion(tree, motion)
+        tree = with_motion(tree, motion, options.motion_node)
+        warnings += motion.warnings
     clock.stop()
     return Result(figure, skeleton, humanoid, motion, tree, warnings=warnings, timings=clock.timings)
 

@@ -12,8 +12,11 @@ from lxml import etree
 
 from . import __version__
 from .constants import tol
-from .kinematics import axis_angle
+from .errors import ConversionError
+from .interpolation import sampled_rotations
+from .kinematics import angles_of, axis_angle
 from .model import Geometry, Humanoid, HumanoidJoint, Motion, Segment, Site, Skin
+from .options import MOTION_NODES
 from .x3d_fields import (COORDINATE_DECIMALS, NORMAL_DECIMALS, TEXCOORD_DECIMALS, mf, mf_string, number_bytes,
                          rotation, vec3)
 
@@ -51,8 +54,11 @@ ELEMENTS = frozenset({
     "X3D", "head", "component", "meta", "Scene", "WorldInfo", "NavigationInfo", "Background", "Viewpoint",
     "HAnimHumanoid", "HAnimJoint", "HAnimSegment", "HAnimSite", "Shape", "Appearance", "Material",
     "IndexedFaceSet", "Coordinate", "Normal", "TextureCoordinate", "TimeSensor", "OrientationInterpolator",
-    "ROUTE",
+    "ROUTE", "PositionInterpolator", "HAnimMotion",
 })
+MOTION_COMPONENT_LEVEL = "2"  # of the HAnim component: what an HAnimMotion node needs
+DEFAULT_FRAME_TIME = 1 / 30  # seconds between an HAnimMotion's frames, for motion not sampled from a clip
+HANIM_MOTION_VERSION = "4.0"  # the X3D edition that has HAnimMotion
 
 
 def x3d_document(humanoid: Humanoid, motion: Motion | None = None, x3d_version: str = "3.3",
@@ -71,11 +77,24 @@ def x3d_document(humanoid: Humanoid, motion: Motion | None = None, x3d_version: 
     return with_motion(tree, motion) if motion is not None else tree
 
 
-def with_motion(tree: etree._ElementTree, motion: Motion) -> etree._ElementTree:
-    """The document with the motion's clock, interpolators and routes added to its scene."""
+def with_motion(tree: etree._ElementTree, motion: Motion, motion_node: str = MOTION_NODES[0]) -> etree._ElementTree:
+    """The document with the motion added: its clock, interpolators and routes in the scene, or
+    (motion_node hanim-motion, X3D 4.0) one HAnimMotion in the humanoid."""
+    if motion_node == "hanim-motion":
+        return _with_hanim_motion(tree, motion)
     scene = tree.getroot().find("Scene")
     for node in animation_nodes(motion):
         scene.append(node)
+    return tree
+
+
+def _with_hanim_motion(tree: etree._ElementTree, motion: Motion) -> etree._ElementTree:
+    root = tree.getroot()
+    if root.get("version") != HANIM_MOTION_VERSION:
+        raise ConversionError(f"HAnimMotion is an X3D {HANIM_MOTION_VERSION} node: use --x3d-version {HANIM_MOTION_VERSION}")
+    root.find("head").find("component").set("level", MOTION_COMPONENT_LEVEL)
+    humanoid = root.find("Scene").find("HAnimHumanoid")
+    humanoid.append(HAnimMotion(motion))
     return tree
 
 
@@ -286,6 +305,11 @@ def animation_nodes(motion: Motion) -> list[etree._Element]:
         nodes.append(OrientationInterpolator(name, interpolator.key, interpolator.key_value))
         routes.append(ROUTE(clock, "fraction_changed", name, "set_fraction"))
         routes.append(ROUTE(name, "value_changed", def_name(interpolator.joint), "set_rotation"))
+    for translation in motion.translations:
+        name = f"{translation.joint}_{motion.name}_translation"
+        nodes.append(PositionInterpolator(name, translation.key, translation.key_value))
+        routes.append(ROUTE(clock, "fraction_changed", name, "set_fraction"))
+        routes.append(ROUTE(name, "value_changed", def_name(translation.joint), "set_translation"))
     return nodes + routes
 
 
@@ -296,3 +320,44 @@ def TimeSensor(name: str, cycle_interval: float, loop: bool) -> etree._Element:
 def OrientationInterpolator(name: str, key: np.ndarray, key_value: np.ndarray) -> etree._Element:
     return etree.Element("OrientationInterpolator", DEF=name, key=mf(key, KEY_DECIMALS),
                          keyValue=mf(key_value, KEY_DECIMALS))
+
+
+def PositionInterpolator(name: str, key: np.ndarray, key_value: np.ndarray) -> etree._Element:
+    return etree.Element("PositionInterpolator", DEF=name, key=mf(key, KEY_DECIMALS),
+                         keyValue=mf(key_value, KEY_DECIMALS))
+
+
+def HAnimMotion(motion: Motion) -> etree._Element:
+    """The motion as one HAnimMotion (X3D 4.0, HAnim 2.0 part 2): its keys played back at the clip's
+    frames, each joint's rotation as Z, Y, X Euler angles in degrees (R = Rz Ry Rx), the root's
+    translation as positions before them."""
+    frame_time = motion.frame_time or DEFAULT_FRAME_TIME
+    count = max(2, int(round(motion.cycle_interval / frame_time)) + 1)
+    fractions = np.linspace(0.0, 1.0, count)
+    moved = {t.joint: t for t in motion.translations}
+    joints, channels, columns = [], [], []
+    for interpolator in motion.interpolators:
+        angles = np.degrees(angles_of(sampled_rotations(interpolator.key, interpolator.key_value, fractions)))[:, ::-1]
+        joints.append(interpolator.joint)
+        if interpolator.joint in moved:
+            channels.append(f"6 {' '.join(POSITION_CHANNELS)} {' '.join(ROTATION_CHANNELS)}")
+            columns += [_sampled_positions(moved.pop(interpolator.joint), fractions), angles]
+        else:
+            channels.append(f"3 {' '.join(ROTATION_CHANNELS)}")
+            columns.append(angles)
+    for joint, translation in moved.items():
+        joints.append(joint)
+        channels.append(f"3 {' '.join(POSITION_CHANNELS)}")
+        columns.append(_sampled_positions(translation, fractions))
+    return etree.Element("HAnimMotion", DEF=f"{motion.name}Motion", description=motion.name, enabled="true",
+                         loop="true" if motion.loop else "false", frameDuration=f"{motion.cycle_interval / (count - 1):g}",
+                         joints=" ".join(joints), channels=" ".join(channels),
+                         values=mf(np.hstack(columns), KEY_DECIMALS))
+
+
+POSITION_CHANNELS = ("Xposition", "Yposition", "Zposition")
+ROTATION_CHANNELS = ("Zrotation", "Yrotation", "Xrotation")  # R = Rz Ry Rx, as BVH applies them in the order listed
+
+
+def _sampled_positions(translation, fractions: np.ndarray) -> np.ndarray:
+    return np.stack([np.interp(fractions, translation.key, translation.key_value[:, k]) for k in range(3)], 1)

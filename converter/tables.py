@@ -236,3 +236,29 @@ def hanim_protos() -> dict[str, str]:
     text = (schemas_dir() / "hanim-1.1-protos.wrl").read_text(encoding="utf-8")
     blocks = re.split(r"^(?=PROTO )", text, flags=re.MULTILINE)[1:]
     return {block.split(None, 2)[1]: block.strip() + "\n" for block in blocks}
+
+
+@dataclass(frozen=True)
+class BvhJoint:
+    """A row of bvh-skeletons.tsv: a joint of a known BVH skeleton, its parent there, and the
+    H-Anim 1.0 joint it drives (None: its motion folds into its nearest mapped ancestor)."""
+
+    name: str
+    parent: str | None
+    hanim: str | None
+
+
+@functools.lru_cache(maxsize=None)
+def bvh_conventions() -> dict[str, str]:
+    """The known BVH skeletons (bvh-conventions.tsv): key -> title."""
+    return {row["convention"]: row["title"] for row in read_table("bvh-conventions.tsv")}
+
+
+@functools.lru_cache(maxsize=None)
+def bvh_skeletons() -> dict[str, dict[str, BvhJoint]]:
+    """Each known BVH skeleton's joints (bvh-skeletons.tsv), by their names in lower case."""
+    skeletons: dict[str, dict[str, BvhJoint]] = {key: {} for key in bvh_conventions()}
+    for row in read_table("bvh-skeletons.tsv"):
+        skeletons[row["convention"]][row["joint"].lower()] = BvhJoint(row["joint"], row["parent"] or None,
+                                                                      row["hanim"] or None)
+    return skeletons

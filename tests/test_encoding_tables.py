@@ -14,6 +14,9 @@ from converter import tables
 from converter.scene import ELEMENTS
 
 STATEMENTS = {"X3D", "head", "Scene", "component", "meta", "unit", "ROUTE"}
+X3D_4_ONLY = {"HAnimMotion"}  # nodes the converter writes only into X3D 4.0 documents
+# fields typed as X_ITE reads them, where the XSD says otherwise (schemas/x3d-fields.tsv says why)
+TYPED_AS_BROWSERS_READ = {("HAnimMotion", "joints"): "SFString", ("HAnimMotion", "channels"): "SFString"}
 
 
 def test_tables_type_every_field_the_converter_writes():
@@ -69,6 +72,9 @@ def test_tables_agree_with_the_official_xsd(version):
     fields = tables.x3d_field_types()
     wrong = []
     for node, definition in tables.x3d_nodes().items():
+        if version == "3.3" and node in X3D_4_ONLY:
+            assert node not in xsd
+            continue
         declared = xsd[node]
         if declared["containerField"][1] != definition.container:
             wrong.append(f"{node} containerField {declared['containerField'][1]} != {definition.container}")
@@ -77,6 +83,8 @@ def test_tables_agree_with_the_official_xsd(version):
                 continue
             if name not in fields[node]:
                 wrong.append(f"{node}.{name} ({kind}) is missing")
+            elif (node, name) in TYPED_AS_BROWSERS_READ:
+                assert fields[node][name].type == TYPED_AS_BROWSERS_READ[node, name] and kind == "MFString"
             elif kind and kind[:2] in ("SF", "MF") and fields[node][name].type != kind:
                 wrong.append(f"{node}.{name} is {kind}, not {fields[node][name].type}")
     assert wrong == []

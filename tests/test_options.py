@@ -21,6 +21,7 @@ CONVERSION_CHOICES = {  # click's parameter name -> the choices options.py gives
     "skin": options.SKINS,
     "rest_pose": options.REST_POSES,
     "output_format": options.FORMATS,
+    "motion_node": options.MOTION_NODES,
 }
 NOT_A_CHOICE = "no-such-choice"
 
@@ -60,7 +61,7 @@ def test_pose_up_axes_are_the_options():
     assert choices(pose, "up") == list(options.UP_AXES)
 
 
-@pytest.mark.parametrize("name", ["units", "up", "x3d_version", "skin", "rest_pose", "animation"])
+@pytest.mark.parametrize("name", ["units", "up", "x3d_version", "skin", "rest_pose", "animation", "motion_node"])
 def test_defaults_are_the_first_choices(name):
     first = {"animation": options.ANIMATIONS[0], **{k: v[0] for k, v in CONVERSION_CHOICES.items()}}[name]
     assert getattr(Options(), name) == first
@@ -68,8 +69,9 @@ def test_defaults_are_the_first_choices(name):
 
 
 def test_animation_metavar_names_the_built_in_motions():
-    assert param(convert, "animation").metavar == "salute|none|FILE.json"
-    assert options.ANIMATIONS == ("salute", "none")
+    assert param(convert, "animation").metavar == "salute|none|FILE.json|CLIP.bvh"
+    assert options.ANIMATIONS == ("salute", "none") and options.MOTION_FILE_SUFFIX == ".bvh"
+    assert Options().key_tolerance == param(convert, "key_tolerance").default == options.KEY_TOLERANCE
 
 
 def test_formats_are_the_encoders():

@@ -1,6 +1,7 @@
 """Motion as keyframed joint rotations: the salute fitted to each figure, or keys from a JSON file.
 
-plan aims the salute, path keys it, collision keeps it clear; playback, keyframes (bench/MOTION.md).
+plan aims the salute, path keys it, collision keeps it clear; playback, keyframes; a BVH clip is
+retargeted by mocap (skeletons, retarget, feet, frames, keys) (bench/MOTION.md).
 """
 
 from __future__ import annotations
@@ -8,23 +9,29 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..model import Humanoid, Motion
+from ..options import MOTION_FILE_SUFFIX
 from .collision import Obstacles
 from .keyframes import load_json_object, motion_from_file, rotation_from_spec
+from .mocap import MocapSettings, motion_from_bvh
 from .names import SALUTE_JOINTS, can_salute, in_hanim_1_names, in_hanim_1_names_of, in_names_of
 from .path import HOLD_UNTIL, READY_AT, SALUTE_AT, TOUCH, salute
 from .plan import SalutePlan, brow_point, plan_salute, salute_pose
 from .playback import angles_at, great_arc, rotations_at
 
-__all__ = ["HOLD_UNTIL", "Obstacles", "READY_AT", "SALUTE_AT", "SALUTE_JOINTS", "SalutePlan", "TOUCH", "angles_at",
-           "animate", "brow_point", "can_salute", "great_arc", "in_hanim_1_names", "in_hanim_1_names_of",
-           "in_names_of", "load_json_object", "motion_from_file", "plan_salute", "rotation_from_spec",
+__all__ = ["HOLD_UNTIL", "MocapSettings", "Obstacles", "READY_AT", "SALUTE_AT", "SALUTE_JOINTS", "SalutePlan", "TOUCH",
+           "angles_at", "animate", "brow_point", "can_salute", "great_arc", "in_hanim_1_names", "in_hanim_1_names_of",
+           "in_names_of", "load_json_object", "motion_from_bvh", "motion_from_file", "plan_salute", "rotation_from_spec",
            "rotations_at", "salute", "salute_pose"]
 
 
-def animate(humanoid: Humanoid, animation: str | Path | None = "salute") -> Motion | None:
-    """The motion named by ``animation``: 'salute', 'none' (None), or a JSON keyframe file."""
+def animate(humanoid: Humanoid, animation: str | Path | None = "salute",
+            mocap: MocapSettings | None = None) -> Motion | None:
+    """The motion named by ``animation``: 'salute', 'none' (None), a BVH clip (a .bvh file, as
+    mocap says), or a JSON keyframe file."""
     if animation in (None, "none"):
         return None
     if animation == "salute":
         return salute(humanoid)
+    if Path(animation).name.lower().endswith(MOTION_FILE_SUFFIX):
+        return motion_from_bvh(humanoid, Path(animation), mocap or MocapSettings())
     return motion_from_file(humanoid, Path(animation))

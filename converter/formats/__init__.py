@@ -1,6 +1,6 @@
 """File formats, one module each, and the registry that picks one by file name.
 
-Readers turn a path into a Mesh; encoders turn the X3D scene tree (the XML
+Readers turn a path into a Mesh, motion readers into a Clip; encoders turn the X3D scene tree (the XML
 encoding, as scene.x3d_document makes it) into bytes: ``encode(tree, **settings)``,
 where settings are the output options some encoders take (``xite_url``), ignored by
 the rest.  Adding a format means adding its module and one line here.  The encodings'
@@ -12,11 +12,16 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Callable
 
-from . import html_page, obj, wrl, x3d, x3dj, x3dv
+from . import bvh, html_page, obj, wrl, x3d, x3dj, x3dv
 
 READERS: dict[str, Callable] = {
     ".obj": obj.read,
     ".obj.gz": obj.read,
+}
+
+# Motion readers turn a path into a Clip (model.Clip), for --animation
+MOTION_READERS: dict[str, Callable] = {
+    ".bvh": bvh.read,
 }
 
 ENCODERS: dict[str, Callable] = {
@@ -58,3 +63,9 @@ def reader_for(path: str | Path) -> Callable | None:
 def encoder_for(path: str | Path) -> Callable | None:
     suffix = _suffix(path, ENCODERS)
     return ENCODERS[suffix] if suffix else None
+
+
+def motion_reader_for(path: str | Path) -> Callable | None:
+    """The motion reader for a clip's file name (.bvh), or None."""
+    suffix = _suffix(path, MOTION_READERS)
+    return MOTION_READERS[suffix] if suffix else None

@@ -132,6 +132,8 @@ async function look(page, report, index, file, name) {
     await sleep(cycle ? 1000 * cycle / 8 : 150);
     report.rotations.push(await page.evaluate(() => window.routedRotations()));
   }
+  // every joint's pose at the end of the looks (an HAnimMotion drives joints without ROUTEs)
+  report.joints = await page.evaluate(() => window.jointPoses());
   // the picture at mid-cycle, the salute's hold
   const shot = await shotAt(page, cycle, 0.5, HALF_HOLD);
   const screenshot = path.join(out, `${name}.x_ite.png`);
