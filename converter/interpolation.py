@@ -37,15 +37,16 @@ def _continuous(q: np.ndarray) -> np.ndarray:
 
 
 def slerp(a: np.ndarray, b: np.ndarray, s: np.ndarray) -> np.ndarray:
-    """Quaternions the fractions s of the way from a to b along the shorter great arc."""
-    dot = float(a @ b)
-    if dot < 0:
-        b, dot = -b, -dot
-    angle = np.arccos(min(dot, 1.0))
-    if angle < tol.direction:
-        out = a[None] + s[:, None] * (b - a)[None]
-    else:
-        out = (np.sin((1 - s) * angle)[:, None] * a + np.sin(s * angle)[:, None] * b) / np.sin(angle)
+    """Unit quaternions the fractions s (k,) of the way from a to b (k x 4) along the shorter great arc."""
+    dot = np.einsum("ka,ka->k", a, b)
+    b = np.where(dot[:, None] < 0, -b, b)
+    angle = np.arccos(np.clip(np.abs(dot), 0.0, 1.0))[:, None]
+    sine = np.sin(angle)
+    near = sine < tol.direction
+    s = np.asarray(s, float)[:, None]
+    wa = np.where(near, 1 - s, np.sin((1 - s) * angle) / np.where(near, 1.0, sine))
+    wb = np.where(near, s, np.sin(s * angle) / np.where(near, 1.0, sine))
+    out = wa * a + wb * b
     return out / np.linalg.norm(out, axis=1, keepdims=True)
 
 
@@ -66,13 +67,4 @@ def sampled_rotations(key: np.ndarray, key_value: np.ndarray, fractions: np.ndar
     span = np.clip(np.searchsorted(key, fractions, side="right") - 1, 0, len(key) - 2)
     width = key[span + 1] - key[span]
     s = np.clip((fractions - key[span]) / np.where(width > 0, width, 1.0), 0.0, 1.0)
-    a, b = q[span], q[span + 1]
-    dot = np.einsum("ka,ka->k", a, b)
-    b = np.where(dot[:, None] < 0, -b, b)
-    angle = np.arccos(np.clip(np.abs(dot), 0.0, 1.0))
-    small = angle < tol.direction
-    sine = np.where(small, 1.0, np.sin(angle))
-    wa = np.where(small, 1 - s, np.sin((1 - s) * angle) / sine)
-    wb = np.where(small, s, np.sin(s * angle) / sine)
-    out = wa[:, None] * a + wb[:, None] * b
-    return matrices(out / np.linalg.norm(out, axis=1, keepdims=True))
+    return matrices(slerp(q[span], q[span + 1], s))

@@ -141,7 +141,8 @@ def build(source: str | Path, options: Options, clock: _Clock | None = None) -> 
     clock.start("write")
     tree = document.result()
     if motion is not None:
-        tree = with_motion(tree, motion, options.motion_node)
+        view = humanoid.view_bounds if humanoid.view_bounds is not None else humanoid.bounds
+        tree = with_motion(tree, motion, options.motion_node, view)
         warnings += motion.warnings
     clock.stop()
     return Result(figure, skeleton, humanoid, motion, tree, warnings=warnings, timings=clock.timings)

@@ -77,15 +77,32 @@ def x3d_document(humanoid: Humanoid, motion: Motion | None = None, x3d_version: 
     return with_motion(tree, motion) if motion is not None else tree
 
 
-def with_motion(tree: etree._ElementTree, motion: Motion, motion_node: str = MOTION_NODES[0]) -> etree._ElementTree:
+def with_motion(tree: etree._ElementTree, motion: Motion, motion_node: str = MOTION_NODES[0],
+                view_bounds: np.ndarray | None = None) -> etree._ElementTree:
     """The document with the motion added: its clock, interpolators and routes in the scene, or
-    (motion_node hanim-motion, X3D 4.0) one HAnimMotion in the humanoid."""
+    (motion_node hanim-motion, X3D 4.0) one HAnimMotion in the humanoid; when the motion moves the
+    root, the viewpoints frame view_bounds (the figure's box) wherever the root takes it."""
+    if motion.translations and view_bounds is not None:
+        _reframe(tree, motion, view_bounds)
     if motion_node == "hanim-motion":
         return _with_hanim_motion(tree, motion)
     scene = tree.getroot().find("Scene")
     for node in animation_nodes(motion):
         scene.append(node)
     return tree
+
+
+def _reframe(tree: etree._ElementTree, motion: Motion, bounds: np.ndarray) -> None:
+    """The viewpoints made again for the box the figure sweeps as its root moves."""
+    moves = np.concatenate([t.key_value for t in motion.translations])
+    swept = np.array([bounds[0] + np.minimum(moves.min(axis=0), 0), bounds[1] + np.maximum(moves.max(axis=0), 0)])
+    scene = tree.getroot().find("Scene")
+    old = scene.findall("Viewpoint")
+    at = list(scene).index(old[0])
+    for element in old:
+        scene.remove(element)
+    for k, viewpoint in enumerate(viewpoints(swept, each_its_own=True)):
+        scene.insert(at + k, viewpoint)
 
 
 def _with_hanim_motion(tree: etree._ElementTree, motion: Motion) -> etree._ElementTree:
@@ -142,14 +159,18 @@ def Background() -> etree._Element:
     return etree.Element("Background", skyColor=SKY_COLOUR)
 
 
-def viewpoints(bounds: np.ndarray) -> list[etree._Element]:
-    """A front and a side Viewpoint that frame the whole figure."""
+def viewpoints(bounds: np.ndarray, each_its_own: bool = False) -> list[etree._Element]:
+    """A front and a side Viewpoint that frame the whole figure: both at the distance that fits its
+    largest extent, or (each_its_own, for a box the figure sweeps as it moves) each at the distance
+    that fits the box as it sees it."""
     centre = bounds.mean(axis=0)
     size = bounds[1] - bounds[0]
     # fit the taller of height and width into the field of view, with a margin
-    distance = VIEW_MARGIN * max(size[1], size[0], size[2]) / 2 / np.tan(FIELD_OF_VIEW / 2)
-    front = centre + np.array([0.0, 0.0, size[2] / 2 + distance])
-    side = centre + np.array([size[0] / 2 + distance, 0.0, 0.0])
+    fit = lambda extent: VIEW_MARGIN * extent / 2 / np.tan(FIELD_OF_VIEW / 2)  # noqa: E731
+    front_distance = fit(max(size[1], size[0]) if each_its_own else max(size[1], size[0], size[2]))
+    side_distance = fit(max(size[1], size[2])) if each_its_own else front_distance
+    front = centre + np.array([0.0, 0.0, size[2] / 2 + front_distance])
+    side = centre + np.array([size[0] / 2 + side_distance, 0.0, 0.0])
     return [
         Viewpoint("Front", front, np.array([0.0, 0.0, 1.0, 0.0]), centre),
         Viewpoint("Left side", side, np.array([0.0, 1.0, 0.0, np.pi / 2]), centre),

@@ -26,6 +26,7 @@ class Case:
     line: int | None = None  # the line an error must name
     words: str = ""  # what the message (or a warning) must say
     why: str = ""
+    animation: bool = False  # the file is a motion clip, given as --animation to the base figure
 
 
 def base() -> bytes:
@@ -55,7 +56,7 @@ class _Cases:
             suffix: str = ".obj") -> None:
         if self.folder is not None:
             (self.folder / f"{name}{suffix}").write_bytes(data)
-        self.cases.append(Case(name, f"{name}{suffix}", outcome, line, words, why))
+        self.cases.append(Case(name, f"{name}{suffix}", outcome, line, words, why, animation=suffix == ".bvh"))
 
     def with_line(self, number: int, text: bytes) -> bytes:
         """The figure with line ``number`` (1-based) replaced."""
@@ -71,6 +72,8 @@ def corpus(folder: Path | None) -> list[Case]:
     cases = _Cases(folder)
     for kind in (_nearly_empty, _not_text, _bad_vertices, _bad_faces, _bad_groups, _awkward_but_fine):
         kind(cases)
+    _bad_clips(cases)
+    _awkward_clips(cases)
     return cases.cases
 
 
@@ -147,6 +150,76 @@ def _awkward_but_fine(c: _Cases) -> None:
     c.add("truncated", truncated, "error", truncated.count(b"\n") + 1, "at least 3 corners")
     c.add("parts_apart", _apart((SAMPLES / "unwelded.obj").read_bytes()), "ok", words="do not touch",
           why="no boundary within any sensible r")
+
+
+def _clip() -> list[str]:
+    """A small walking clip in the CMU 3ds Max skeleton (tests/support/bvh_clips.py), as its lines."""
+    from support.bvh_clips import ClipSpec, bvh_text
+
+    return bvh_text(ClipSpec(seconds=0.3, fps=30)).split("\n")
+
+
+def _line_of(lines: list[str], start: str) -> int:
+    return next(i for i, line in enumerate(lines, 1) if line.strip().startswith(start))
+
+
+def _bvh(lines: list[str]) -> bytes:
+    return "\n".join(lines).encode()
+
+
+def _changed(lines: list[str], number: int, text: str) -> list[str]:
+    return lines[:number - 1] + [text] + lines[number:]
+
+
+def _bad_clips(c: _Cases) -> None:
+    """Motion clips (--animation CLIP.bvh) that cannot be read or retargeted."""
+    clip = _clip()
+    motion, first = _line_of(clip, "MOTION"), _line_of(clip, "Frame Time") + 1
+    hierarchy_end = motion - 1
+    c.add("bvh_no_motion", _bvh(clip[:motion - 1]), "error", hierarchy_end, "no MOTION", suffix=".bvh")
+    frame = clip[first + 2].split()
+    c.add("bvh_short_frame", _bvh(_changed(clip, first + 3, " ".join(frame[:-1]))), "error", first + 3, "values",
+          suffix=".bvh")
+    c.add("bvh_long_frame", _bvh(_changed(clip, first + 3, " ".join(frame + ["1.0"]))), "error", first + 3, "values",
+          suffix=".bvh")
+    c.add("bvh_nan", _bvh(_changed(clip, first + 4, " ".join(frame[:5] + ["nan"] + frame[6:]))), "error", first + 4,
+          "not finite", suffix=".bvh")
+    c.add("bvh_infinite", _bvh(_changed(clip, first + 1, " ".join(["-inf"] + frame[1:]))), "error", first + 1,
+          "not finite", suffix=".bvh")
+    c.add("bvh_letters", _bvh(_changed(clip, first + 2, " ".join(frame[:3] + ["abc"] + frame[4:]))), "error",
+          first + 2, "'abc'", suffix=".bvh")
+    channels = _line_of(clip, "CHANNELS 3")
+    c.add("bvh_unknown_channel", _bvh(_changed(clip, channels, clip[channels - 1].replace("rotation", "spin", 1))),
+          "error", channels, "unknown channel", suffix=".bvh")
+    frames = _line_of(clip, "Frames:")
+    c.add("bvh_zero_frames", _bvh(clip[:frames - 1] + ["Frames: 0", clip[frames]]), "error", frames, "zero frames",
+          suffix=".bvh")
+    c.add("bvh_zero_frame_time", _bvh(_changed(clip, frames + 1, "Frame Time: 0")), "error", frames + 1, "positive",
+          suffix=".bvh")
+    c.add("bvh_negative_frame_time", _bvh(_changed(clip, frames + 1, "Frame Time: -0.033333")), "error", frames + 1,
+          "positive", suffix=".bvh")
+    last = len(clip) - 1  # the text ends in a newline
+    c.add("bvh_frames_missing", _bvh(_changed(clip, frames, "Frames: 20")), "error", last, "ends after 10 of the 20",
+          suffix=".bvh")
+    c.add("bvh_frames_extra", _bvh(_changed(clip, frames, "Frames: 8")), "error", first + 8, "more frames than the 8",
+          suffix=".bvh")
+    legless = [line.replace("Hip", "Haunch").replace("Knee", "Bend") for line in clip]
+    c.add("bvh_no_legs", _bvh(legless), "error", _line_of(clip, "ROOT"), "no legs", suffix=".bvh")
+    spineless = [line.replace("Chest", "Trunk").replace("Neck", "Stalk").replace("Head", "Top").replace("lowerback", "tail")
+                 for line in clip]
+    c.add("bvh_no_spine", _bvh(spineless), "error", _line_of(clip, "ROOT"), "no spine", suffix=".bvh")
+
+
+def _awkward_clips(c: _Cases) -> None:
+    """Motion clips that are awkward but fine."""
+    clip = _clip()
+    c.add("bvh_crlf", _bvh(clip).replace(b"\n", b"\r\n"), "ok", why="the CMU clips' line ends", suffix=".bvh")
+    c.add("bvh_cr_only", _bvh(clip).replace(b"\n", b"\r"), "ok", why="classic Mac line ends", suffix=".bvh")
+    c.add("bvh_no_indentation", _bvh([line.strip() for line in clip]), "ok", suffix=".bvh")
+    c.add("bvh_spaces_and_blank_lines", _bvh([line.replace("\t", "    ") for line in clip] + ["", "  "]), "ok",
+          suffix=".bvh")
+    c.add("bvh_one_frame", _bvh(_changed(clip, _line_of(clip, "Frames:"), "Frames: 1")[:_line_of(clip, "Frame Time") + 1]),
+          "ok", why="a still pose: one key", suffix=".bvh")
 
 
 def _apart(figure: bytes) -> bytes:

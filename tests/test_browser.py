@@ -100,6 +100,23 @@ def cases() -> list[tuple[str, Path, Options]]:
     return found
 
 
+CLIP = SHARED / "motions" / "131_01.bvh"
+LEG_JOINTS = ("l_hip", "l_knee", "r_hip", "r_knee")
+LEGS_TURN = np.radians(5)  # the least each leg joint turns over the looks at a walking clip
+ROOT_TRAVEL = 0.05  # metres the walking figure's root moves over the looks, at the least
+# The viewpoints of a walking figure frame its whole path, 2.7 m deep for 131_01 beside a 2.4 m
+# viewing distance: at the path's far end the figure is about half as tall in the picture
+MOCAP_COVERAGE = MIN_COVERAGE / 4
+
+
+def mocap_cases() -> list[tuple[str, Path, Options]]:
+    """Motion capture retargeted onto figures: interpolators on the legs, arms, spine and root."""
+    if not CLIP.is_file():
+        return []
+    return [("welded-bvh", SAMPLES / "welded.obj", Options(animation=str(CLIP))),
+            ("simple-bvh-skinned", SAMPLES / "simple.obj", Options(animation=str(CLIP), skin="skinned"))]
+
+
 SEATED = BUILD / "browser" / "seated.obj"
 # an unwelded and a welded shared figure, posed by the project's poser in every posture and stood
 # up into H-Anim's default position: each file must still show its posture
@@ -162,6 +179,14 @@ def outputs() -> dict[str, Path]:
         files[name] = folder / f"{name}.x3d"
         convert(source, files[name], options)
     files.update(broken_files(files["welded"]))
+    for name, source, options in mocap_cases():
+        files[name] = folder / f"{name}.x3d"
+        convert(source, files[name], options)
+    if CLIP.is_file():
+        files["welded-hanim-motion"] = folder / "welded-hanim-motion.x3d"
+        convert(SAMPLES / "welded.obj", files["welded-hanim-motion"],
+                Options(x3d_version="4.0", animation=str(CLIP), motion_node="hanim-motion"))
+    files["hanim-motion-probe"] = hanim_motion_probe(folder / "hanim-motion-probe.x3d")
     files["seated-rest-still"] = without_posture(files["seated-hanim-still"], folder / "seated-rest-still.x3d")
     for name, _, _, _ in posed_shared():
         files[f"{name}-rest-still"] = without_posture(files[f"{name}-hanim-still"], folder / f"{name}-rest-still.x3d")
@@ -176,6 +201,27 @@ def xite(outputs) -> dict[str, dict]:
     assert run.returncode == 0, run.stderr
     reports = [json.loads(line) for line in run.stdout.splitlines()]
     return {report["name"]: report for report in reports}
+
+
+PROBE_JOINTS = ("l_shoulder", "r_elbow", "l_hip", "vl1")  # turned by the probe's HAnimMotion, each its own way
+
+
+def hanim_motion_probe(target: Path) -> Path:
+    """An X3D 4.0 file whose HAnimMotion holds known rotations still (written as the converter's Z, Y,
+    X Euler channels), and beside it the rotations (axis-angle rows) as JSON."""
+    from converter.kinematics import axis_angle, rotations_of
+    from converter.model import Interpolator, Motion
+    from converter.scene import with_motion, x3d_document
+    from converter.formats import x3d
+
+    humanoid = convert(SAMPLES / "simple.obj", None, Options(animation="none", x3d_version="4.0")).humanoid
+    rows = axis_angle(rotations_of(np.random.default_rng(3).normal(size=(len(PROBE_JOINTS), 3)),
+                                   np.linspace(0.4, 2.6, len(PROBE_JOINTS))))
+    motion = Motion("probe", 2.0, True, [Interpolator(j, np.array([0.0, 1.0]), np.array([r, r]))
+                                         for j, r in zip(PROBE_JOINTS, rows)], frame_time=1.0)
+    target.write_bytes(x3d.encode(with_motion(x3d_document(humanoid, None, "4.0"), motion, "hanim-motion")))
+    target.with_suffix(".json").write_text(json.dumps(dict(zip(PROBE_JOINTS, rows.tolist()))))
+    return target
 
 
 def joints_in(path: Path) -> int:
@@ -225,6 +271,66 @@ def test_x_ite_loads_and_plays(xite, outputs, name):
     # the picture at the hold against the one at the start: the figure itself moves (for a
     # skinned humanoid, whose segments have no meshes, that is the skin bending)
     assert (report["changed"] > MIN_MOTION) == animated, report["changed"]
+
+
+@pytest.mark.parametrize("name", ["welded-bvh", "simple-bvh-skinned"])
+def test_x_ite_plays_a_clip_and_the_legs_move(xite, outputs, name):
+    """Routed from its interpolators, each hip and knee of the walking figure turns, and its root moves."""
+    require_shared("motions", CLIP.name)
+    report = xite[name]
+    problems = xite_problems(report, outputs[name])
+    assert [p for p in problems if not p.startswith("the figure covers")] == []
+    assert report["coverage"]["share"] > MOCAP_COVERAGE and report["changed"] > MIN_MOTION
+    looks = report["rotations"]
+    for joint in LEG_JOINTS:
+        angles = [rotation_angle(look[f"hanim_{joint}"], looks[0][f"hanim_{joint}"]) for look in looks[1:]]
+        assert max(angles) > LEGS_TURN, (joint, angles)
+    start, end = report["jointsAtStart"]["humanoid_root"], report["joints"]["humanoid_root"]
+    assert np.linalg.norm(np.subtract(end["translation"], start["translation"])) > ROOT_TRAVEL
+
+
+@pytest.mark.parametrize("name", ["welded-bvh", "simple-bvh-skinned"])
+def test_castle_reads_and_plays_a_clip(outputs, name):
+    """tovrmlx3d and view3dscene read the X3D 3.3 file without a warning, and the figure moves."""
+    require_shared("motions", CLIP.name)
+    problems, images = castle(outputs[name])
+    assert problems == []
+    assert min(coverage(image) for image in images) >= MOCAP_COVERAGE
+    assert not np.array_equal(images[0], images[1])
+
+
+def test_x_ite_plays_an_hanim_motion(xite, outputs):
+    """X3D 4.0's HAnimMotion, with no ROUTE: X_ITE moves the legs and the root by itself."""
+    require_shared("motions", CLIP.name)
+    report = xite["welded-hanim-motion"]
+    assert report["loaded"] and report["scene"]["nodeTypes"].get("HAnimMotion") == 1 and not report["scene"]["routes"]
+    assert [m for m in report["console"] if m["type"] in ("error", "pageerror", "warning")
+            and not m["text"].startswith(CHROMIUM_GL_NOTE)] == []
+    start, end = report["jointsAtStart"], report["joints"]
+    for joint in LEG_JOINTS:
+        assert rotation_angle(start[joint]["rotation"], end[joint]["rotation"]) > LEGS_TURN, joint
+    assert np.linalg.norm(np.subtract(end["humanoid_root"]["translation"], start["humanoid_root"]["translation"])) > ROOT_TRAVEL
+    assert report["changed"] > MIN_MOTION
+
+
+def test_x_ite_reads_the_hanim_motion_channels_as_written(xite, outputs):
+    """The probe's still HAnimMotion: every joint X_ITE shows has the rotation the channels were written from."""
+    from converter.kinematics import rotation_of
+
+    report = xite["hanim-motion-probe"]
+    assert report["loaded"], report.get("error")
+    wanted = json.loads(outputs["hanim-motion-probe"].with_suffix(".json").read_text())
+    for joint, row in wanted.items():
+        shown = rotation_of(np.array(report["joints"][joint]["rotation"]))
+        assert np.abs(shown - rotation_of(np.array(row))).max() < 1e-5, joint
+
+
+def rotation_angle(a, b) -> float:
+    """The angle between two X3D rotations (x, y, z, angle), radians."""
+    from converter.kinematics import rotation_of
+
+    turn = rotation_of(np.array(a)).T @ rotation_of(np.array(b))
+    return float(np.arccos(np.clip((np.trace(turn) - 1) / 2, -1, 1)))
 
 
 def test_x_ite_shows_the_modelled_posture(xite):

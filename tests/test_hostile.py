@@ -33,7 +33,8 @@ def test_outcome(corpus_files, case):
     assert case.outcome in OUTCOMES
     target = out / f"{case.name}.x3d"
     target.write_bytes(b"precious")  # an existing output that a failed run must not touch
-    done = invoke(folder / case.file, target)
+    done = invoke(SAMPLES / "simple.obj", target, "--animation", folder / case.file) if case.animation else invoke(
+        folder / case.file, target)
     assert "Traceback" not in done.stderr
     if case.outcome == "error":
         lines = done.stderr.splitlines()

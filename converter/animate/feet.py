@@ -13,6 +13,7 @@ import numpy as np
 
 from ..constants import tol
 from ..kinematics import Body, FORWARD
+from ..interpolation import matrices, quaternions, slerp
 from .frames import heights, joint_positions
 from .retarget import least_turns
 
@@ -22,8 +23,8 @@ class FootTuning:
     """When a clip's foot counts as planted, and how a planting is held (bench/MOTION.md)."""
 
     speed: float = 0.3  # leg lengths per second: a planted heel or toe moves slower (a swinging one, 1-5)
-    height: float = 0.15  # leg lengths above the point's own lowest: a planted point is no higher
-    lowest: float = 2.0  # percentile of a point's heights taken as its height on the ground
+    height: float = 0.06  # leg lengths above the point's own lowest: a planted point is no higher
+    lowest: float = 25.0  # percentile of a point's heights taken as its height on the ground
     smoothing: float = 0.05  # seconds: positions are averaged over this before speeds are taken
     shortest: float = 0.1  # seconds: a contact or a gap between two contacts shorter than this is noise
     ramp: float = 0.15  # seconds over which a planting's correction fades in before and out after it
@@ -35,25 +36,32 @@ FEET = FootTuning()
 
 @dataclass
 class Foot:
-    """One leg: the figure's hip, knee, ankle and toe joints (toe: None without one), the clip's
-    heel (ankle) and toe points, and the figure's foot surface (the ankle's segment and below)."""
+    """One leg: the figure's hip, knee and ankle joints and its toe point (a rest point that moves
+    with toe_joint), the clip's heel (ankle) and toe points, and the figure's foot surface (the
+    ankle's segment and below)."""
 
     hip: int
     knee: int
     ankle: int
-    toe: int | None
+    toe_joint: int
+    toe_point: np.ndarray
     clip_heel: int
     clip_toe: int | None
     surface: list[tuple[int, np.ndarray]]
+    carried: list[tuple[int, int, np.ndarray]]  # (joint, parent, rotation from it): the foot's undriven joints
+    clip_foot: list[int]  # the clip's points of the foot: its ankle and every point below
 
 
-def contact(points: np.ndarray, frame_time: float, leg: float, tuning: FootTuning = FEET) -> np.ndarray:
-    """Frames (F,) at which a clip point (F x 3, up +Y) is planted: slow, and near its own lowest."""
+def contact(points: np.ndarray, floor: np.ndarray, frame_time: float, leg: float,
+            tuning: FootTuning = FEET) -> np.ndarray:
+    """Frames (F,) at which a clip point (F x 3, up +Y) is planted: slow, and as low as it stands when
+    it is down, either above the floor (the lowest point of the clip's feet that frame, so that the
+    floor's drift cancels) or above its own lowest heights (while the other foot is off the floor)."""
     window = max(1, int(round(tuning.smoothing / frame_time)))
     smooth = _moving_mean(points, window)
     speed = np.linalg.norm(np.gradient(smooth, frame_time, axis=0), axis=1) if len(points) > 1 else np.zeros(1)
-    low = points[:, 1] - np.percentile(points[:, 1], tuning.lowest)
-    planted = (speed < tuning.speed * leg) & (low < tuning.height * leg)
+    low = [height - np.percentile(height, tuning.lowest) < tuning.height * leg for height in (points[:, 1] - floor, points[:, 1])]
+    planted = (speed < tuning.speed * leg) & (low[0] | low[1])
     shortest = max(1, int(round(tuning.shortest / frame_time)))
     return _without_short_runs(_without_short_runs(planted, shortest, False), shortest, True)
 
@@ -92,19 +100,43 @@ def _nearest(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.clip(nearest, 0, len(mask) - 1), np.abs(nearest - frames)
 
 
-def held(mask: np.ndarray, offsets: np.ndarray, ramp: int) -> tuple[np.ndarray, np.ndarray]:
-    """The correction (F x k) that holds a point during each run of mask at its mean place there
-    (offsets: the point's places), faded out over ramp frames either side; and its weight (F,)."""
-    correction = np.zeros_like(offsets)
-    if not mask.any():
-        return correction, np.zeros(len(mask))
-    starts, ends = _runs(mask)
+def held(heel: np.ndarray, toe: np.ndarray, heel_places: np.ndarray, toe_places: np.ndarray,
+         ramp: int) -> tuple[np.ndarray, np.ndarray]:
+    """The correction (F x k) that keeps a foot put while it stands (heel or toe planted), faded out
+    over ramp frames either side, and its weight (F,). The heel holds the foot while it is down, then
+    the toe from where the heel left it: the first point at its mean place while it alone stands,
+    each next one at the place it had when it took over (places: the points' positions per frame)."""
+    standing = heel | toe
+    correction = np.zeros_like(heel_places)
+    if not standing.any():
+        return correction, np.zeros(len(standing))
+    pin = np.where(heel[:, None], heel_places, toe_places)
+    starts, ends = _runs(standing)
     for start, end in zip(starts, ends):
-        span = slice(start, end + 1)
-        correction[span] = offsets[span].mean(axis=0) - offsets[span]
-    nearest, distance = _nearest(mask)
+        switches = start + 1 + np.flatnonzero(np.diff(heel[start:end + 1].astype(np.int8)))
+        bounds = [start, *switches.tolist(), end + 1]
+        correction[start:bounds[1]] = pin[start:bounds[1]].mean(axis=0) - pin[start:bounds[1]]
+        for a, b in zip(bounds[1:-1], bounds[2:]):
+            taking_over = (heel_places if heel[a] else toe_places)[a - 1] + correction[a - 1]
+            correction[a:b] = taking_over - pin[a:b]
+    nearest, distance = _nearest(standing)
     weight = np.clip(1.0 - distance / (ramp + 1), 0.0, 1.0)
     return correction[nearest] * weight[:, None], weight
+
+
+def hold_flat(world: np.ndarray, ankle: int, flat: np.ndarray, ramp: int) -> None:
+    """Hold the foot's world rotation (in place) while its heel and toe both stand, as it was when
+    the second came down, faded over ramp frames either side: a flat foot does not turn."""
+    if not flat.any():
+        return
+    held_at = np.zeros(len(flat), dtype=np.int64)
+    starts, ends = _runs(flat)
+    for start, end in zip(starts, ends):
+        held_at[start:end + 1] = start
+    nearest, distance = _nearest(flat)
+    weight = np.clip(1.0 - distance / (ramp + 1), 0.0, 1.0)
+    q = quaternions(world[:, ankle])
+    world[:, ankle] = matrices(slerp(q, q[held_at[nearest]], weight))
 
 
 def two_bone(body: Body, world: np.ndarray, positions: np.ndarray, foot: Foot, target: np.ndarray,
@@ -161,19 +193,23 @@ def plant(body: Body, world: np.ndarray, translation: np.ndarray, feet: list[Foo
           frame_time: float, clip_leg: float, tuning: FootTuning = FEET) -> list[int]:
     """Plant the figure's feet where the clip's are (world and translation changed in place); the
     number of plantings of each foot."""
+    if not feet:
+        return []
     ramp = int(round(tuning.ramp / frame_time))
     positions = joint_positions(body, world, translation)
+    floor = clip_points[:, [p for foot in feet for p in foot.clip_foot], 1].min(axis=1)
     lowest, weights, corrections, plantings = {}, {}, {}, []
     for k, foot in enumerate(feet):
-        heel = contact(clip_points[:, foot.clip_heel], frame_time, clip_leg, tuning)
-        toe = contact(clip_points[:, foot.clip_toe], frame_time, clip_leg, tuning) if foot.clip_toe is not None else heel & False
+        heel = contact(clip_points[:, foot.clip_heel], floor, frame_time, clip_leg, tuning)
+        toe = contact(clip_points[:, foot.clip_toe], floor, frame_time, clip_leg, tuning) if (
+            foot.clip_toe is not None) else heel & False
         plantings.append(len(_runs(heel | toe)[0]))
-        figure_toe = foot.toe if foot.toe is not None else foot.ankle
-        heel_fix, heel_weight = held(heel, positions[:, foot.ankle][:, [0, 2]], ramp)
-        toe_fix, toe_weight = held(toe, positions[:, figure_toe][:, [0, 2]], ramp)
-        total = heel_weight + toe_weight
-        corrections[k] = (heel_fix + toe_fix) / np.maximum(total, tol.zero)[:, None] * np.minimum(total, 1.0)[:, None]
-        weights[k] = np.maximum(heel_weight, toe_weight)
+        hold_flat(world, foot.ankle, heel & toe, ramp)
+        for joint, parent, rotation in foot.carried:
+            world[:, joint] = world[:, parent] @ rotation
+        positions = joint_positions(body, world, translation)
+        toe_places = positions[:, foot.toe_joint] + world[:, foot.toe_joint] @ (foot.toe_point - body.centre[foot.toe_joint])
+        corrections[k], weights[k] = held(heel, toe, positions[:, foot.ankle][:, [0, 2]], toe_places[:, [0, 2]], ramp)
         lowest[k] = heights(foot.surface, body, world, positions)
     shift = ground_offset(lowest, weights)
     translation[:, 1] += shift

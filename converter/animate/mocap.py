@@ -17,9 +17,9 @@ from .frames import FOOT_SAMPLE, joint_positions, local_rotations, surface
 from ..interpolation import quaternions
 from .keys import position_keys, rotation_keys
 from .names import in_hanim_1_names, in_names_of
-from .retarget import (ClipMotion, bones, clip_motion, driven_joints, leg_length, world_rotations, _farthest_clip_point,
-                       _subtree)
-from .skeletons import ClipNames, name_clip
+from .retarget import (ClipMotion, _subtree, bones, clip_motion, driven_joints, farthest_below, figure_tip, initial_rotations,
+                       leg_length, misplaced_ends, share_along, world_rotations)
+from .skeletons import ROOT, ClipNames, name_clip
 
 MOTION_NAME = "mocap"  # the DEF names' stem: mocapClock, l_hip_mocap
 # a root position key that its neighbours reproduce within this fraction of the height per degree of
@@ -44,12 +44,14 @@ def motion_from_bvh(humanoid: Humanoid, path: str | Path, settings: MocapSetting
     body = Body.from_humanoid(figure)
     pose = clip_motion(clip, names)
     driven, lacking = driven_joints(body, names)
+    elsewhere = misplaced_ends(body, figure, pose, driven)
+    driven = {j: c for j, c in driven.items() if j not in elsewhere}
     figure_leg = leg_length(body.centre, body.index) or float(body.centre[0, 1])
     clip_leg = leg_length(pose.rest, names.index())
     scale = figure_leg / clip_leg
     world = world_rotations(body, figure, pose, driven, bones(body, figure, pose, driven, figure_leg))
     translation = root_translation(pose, names, scale, body)
-    legs = _feet(body, figure, pose, names)
+    legs = _feet(body, figure, pose, names, driven)
     plantings = ground.plant(body, world, translation, legs, pose.positions, clip.frame_time, clip_leg)
     ground.keep_above_ground(body, world, translation, surface(figure, body))
     height = float(figure.bounds[1, 1] - figure.bounds[0, 1])
@@ -59,8 +61,12 @@ def motion_from_bvh(humanoid: Humanoid, path: str | Path, settings: MocapSetting
                        f"({names.matched} of {len(clip.names)} joints by name and parent)",
                        f"retargeted: legs {figure_leg:.3f} m against {clip_leg:.4g} clip units (scale {scale:.4g}); "
                        f"feet planted {', '.join(f'{side}{n}' for side, n in zip(('left ', 'right '), plantings))} times"]
+    motion.info += [f"folded: {body.names[j]} lies {a:.0%} of the way from the joint above it to its tip, the clip's "
+                    f"{clip.names[c]} {b:.0%}: it turns with its parent" for j, (a, b) in elsewhere.items()
+                    for c in [names.index()[body.names[j]]]]
     if lacking:
-        motion.warnings.append(f"the figure lacks {', '.join(lacking)}, which the clip moves: their motion is skipped")
+        motion.warnings.append(f"the figure lacks {', '.join(lacking)}, which the clip moves: skipped, their turns "
+                               "folded into the bones around them")
     return in_names_of(humanoid, motion)
 
 
@@ -70,26 +76,39 @@ def root_translation(pose: ClipMotion, names: ClipNames, scale: float, body: Bod
     index = names.index()
     feet = [p for side in SIDES for p in [index[side + "ankle"], *pose.below(index[side + "ankle"])]]
     ground_level = np.percentile(pose.positions[:, feet, 1].min(axis=1), ground.FEET.lowest)
-    standing = pose.rest[0, 1] - pose.rest[feet, 1].min()
-    root = pose.positions[:, 0]
+    standing = pose.rest[index[ROOT], 1] - pose.rest[feet, 1].min()
+    root = pose.positions[:, index[ROOT]]
     translation = scale * (root - root[0])
     translation[:, 1] = scale * (root[:, 1] - ground_level - standing)
     return translation
 
 
-def _feet(body: Body, figure: Humanoid, pose: ClipMotion, names: ClipNames) -> list[ground.Foot]:
+def _feet(body: Body, figure: Humanoid, pose: ClipMotion, names: ClipNames, driven: dict[int, int]) -> list[ground.Foot]:
     """The figure's legs that have a hip, a knee and an ankle, with the clip's heel and toe points."""
     index = names.index()
+    base = initial_rotations(figure)
     out = []
     for side in SIDES:
         joints = [side + n for n in ("hip", "knee", "ankle")]
         if not all(n in body.index for n in joints):
             continue
         hip, knee, ankle = (body.index[n] for n in joints)
+        clip_ankle, clip_toe = index[side + "ankle"], index.get(side + "midtarsal")
+        clip_tip = farthest_below(pose, clip_ankle)
         toe = body.index.get(side + "midtarsal")
-        clip_toe = index.get(side + "midtarsal", _farthest_clip_point(pose, index[side + "ankle"]))
-        out.append(ground.Foot(hip, knee, ankle, toe, index[side + "ankle"], clip_toe,
-                               surface(figure, body, _subtree(body.parent, ankle), FOOT_SAMPLE)))
+        if toe is not None and toe in driven:
+            toe_joint, toe_point = toe, body.centre[toe]
+        else:  # the point of the figure's foot as far along it as the clip's toe is along the clip's foot
+            share = share_along(pose.rest[clip_ankle], pose.rest[clip_toe], pose.rest[clip_tip]) if (
+                clip_toe is not None and clip_tip is not None) else 1.0
+            tip = figure_tip(body, figure, ankle)
+            toe_joint, toe_point = ankle, body.centre[ankle] + share * (tip - body.centre[ankle])
+        below = sorted(_subtree(body.parent, ankle))
+        carried = [(j, int(body.parent[j]), base[j]) for j in below if j != ankle and j not in driven]
+        out.append(ground.Foot(hip, knee, ankle, toe_joint, toe_point, clip_ankle,
+                               clip_toe if clip_toe is not None else clip_tip,
+                               surface(figure, body, set(below), FOOT_SAMPLE), carried,
+                               [clip_ankle, *pose.below(clip_ankle)]))
     return out
 
 
@@ -98,12 +117,13 @@ def _keyed(body: Body, driven: dict[int, int], local: np.ndarray, translation: n
     """The Motion: each driven joint's rotations and the root's positions, on as few keys as keep
     every frame within the tolerances."""
     fractions = np.linspace(0.0, 1.0, len(local)) if len(local) > 1 else np.zeros(1)
-    interpolators, total = [], 0
-    for j in driven:
-        kept = rotation_keys(quaternions(local[:, j]), np.radians(settings.key_tolerance))
-        interpolators.append(Interpolator(body.names[j], fractions[kept], axis_angle(local[kept, j])))
-        total += len(kept)
-    kept = position_keys(translation, POSITION_TOLERANCE * settings.key_tolerance * height)
+    joints = list(driven)
+    tracks = np.stack([quaternions(local[:, j]) for j in joints])
+    every = rotation_keys(tracks, np.radians(settings.key_tolerance))
+    interpolators = [Interpolator(body.names[j], fractions[kept], axis_angle(local[kept, j]))
+                     for j, kept in zip(joints, every)]
+    total = sum(len(kept) for kept in every)
+    kept = position_keys(translation[None], POSITION_TOLERANCE * settings.key_tolerance * height)[0]
     translations = [Translation(body.names[0], fractions[kept], translation[kept])]
     info = [f"keys: {total} rotation keys on {len(interpolators)} joints (of {len(local) * len(interpolators)} frames) "
             f"within {settings.key_tolerance:g} degrees, {len(kept)} root positions (of {len(local)}) within "

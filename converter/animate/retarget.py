@@ -2,9 +2,9 @@
 and each of the figure's bones turned, frame by frame, to point where the clip's bone points,
 keeping the clip's twist about it (bench/MOTION.md, "Motion capture").
 
-A bone runs from a driven joint to its nearest driven descendant (or, at a chain's end, to the
-farthest point below it), on the figure as on the clip; clip joints that drive nothing lie inside
-such a bone, so their motion bends it and reaches the figure as the bone's direction.
+A bone runs from a driven joint to its nearest driven descendant, on the figure as on the clip;
+clip joints that drive nothing lie inside such a bone, so their motion bends it and reaches the
+figure as the bone's direction. A joint at a chain's end turns as its clip joint does.
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..constants import tol
+from ..errors import ConversionError
 from ..geometry import unit
 from ..kinematics import Body, least_turn, rot_x, rot_y, rot_z, rotations_of
 from ..model import Clip, Humanoid
@@ -25,6 +26,10 @@ SIDES = ("l_", "r_")
 SHORT_BONE = 0.02  # a bone shorter than this fraction of the leg gives no direction: its joint only turns
 LEFT_HIPS = ("l_hip", "r_hip")  # the clip's left: from its right hip to its left
 LEG_JOINTS = ("hip", "knee", "ankle")  # a leg, from the top
+# a chain's last joint that lies at less than this share of the clip's joint's place along the way
+# from the joint above to the chain's tip is not the same joint (Korean figures' toe joints lie
+# 0.11-0.24 of the way from the ankle to the toe tip, CMU's toe joint 0.67, MakeHuman's 0.73)
+END_SHARE = 0.5
 
 
 @dataclass
@@ -85,7 +90,7 @@ def clip_motion(clip: Clip, names: ClipNames) -> ClipMotion:
     for s, parent in enumerate(clip.site_parents):
         positions[:, joints + s] = positions[:, parent] + np.einsum("fab,b->fa", world[:, parent], clip.site_offsets[s])
         rest[joints + s] = rest[parent] + clip.site_offsets[s]
-    axes = clip_axes(rest, names)
+    axes = clip_axes(clip, rest, names)
     point_joint = np.r_[np.arange(joints), clip.site_parents]
     point_parent = np.r_[clip.parents, clip.site_parents]
     return ClipMotion(positions @ axes.T, rest @ axes.T, axes @ world @ axes.T, point_joint, point_parent)
@@ -103,20 +108,23 @@ def _local_rotations(clip: Clip) -> np.ndarray:
     return local
 
 
-def clip_axes(rest: np.ndarray, names: ClipNames) -> np.ndarray:
+def clip_axes(clip: Clip, rest: np.ndarray, names: ClipNames) -> np.ndarray:
     """The rotation that turns the clip's axes into the figure's: its up (root to head, taken as the
     nearest axis) to +Y, and its left (right hip to left hip, square to up) to +X."""
     index = names.index()
-    top = index.get("skullbase", max((i for n, i in index.items() if n.startswith(("vl", "vt", "vc"))), default=0))
-    rise = rest[top] - rest[0]
+    root = index[ROOT]
+    top = index.get("skullbase", max((i for n, i in index.items() if n.startswith(("vl", "vt", "vc"))), default=root))
+    rise = rest[top] - rest[root]
     if np.linalg.norm(rise) < tol.zero:
-        rise = rest[0] - rest[index["l_knee"]]
+        rise = rest[root] - rest[index["l_knee"]]
     up = np.zeros(3)
     up[np.argmax(np.abs(rise))] = np.sign(rise[np.argmax(np.abs(rise))])
     left = rest[index[LEFT_HIPS[0]]] - rest[index[LEFT_HIPS[1]]]
     left = left - (left @ up) * up
     if np.linalg.norm(left) < tol.direction:
-        raise ValueError("the clip's hips lie one above the other")
+        hip = index[LEFT_HIPS[0]]
+        raise ConversionError("the clip's hips lie one above the other at rest: it has no left and right",
+                              clip.source, clip.lines[hip])
     left = unit(left)
     return np.stack([left, up, np.cross(left, up)])
 
@@ -127,40 +135,38 @@ def initial_rotations(humanoid: Humanoid) -> np.ndarray:
 
 
 def bones(body: Body, humanoid: Humanoid, clip: ClipMotion, driven: dict[int, int], leg: float) -> list[Bone]:
-    """The bone of every driven figure joint but the root (driven: figure joint -> clip joint)."""
+    """The bone of every driven figure joint but the root (driven: figure joint -> clip joint). A
+    joint that ends its chain (a hand, a foot, the head) turns as its clip joint does, from its rest
+    turned as the bone above it is: the landmarks at chains' ends (End Sites, skull tops) differ
+    from skeleton to skeleton, the limbs' joints do not."""
     base = initial_rotations(humanoid)
     for j in driven:
         base[j] = np.eye(3)
     motion = body.transforms_from_rotations(base)
-    points = _figure_points(body, humanoid)
+    place = lambda j: motion[j][:3, :3] @ body.centre[j] + motion[j][:3, 3]  # noqa: E731
+    turns: dict[int, np.ndarray] = {}
     out = []
     for j, a in driven.items():
         if body.parent[j] < 0:
             continue
-        here = motion[j][:3, :3] @ body.centre[j] + motion[j][:3, 3]
+        above = turns.get(_driven_ancestor(body, j, driven), np.eye(3))
         end = _figure_end(body, j, driven)
-        if end is not None:
-            figure_end, clip_end = motion[end][:3, :3] @ body.centre[end] + motion[end][:3, 3], driven[end]
-        else:
-            figure_end = _farthest(points, motion, _subtree(body.parent, j), here)
-            clip_end = _farthest_clip_point(clip, a)
-        figure_bone = motion[j][:3, :3].T @ (figure_end - here)
-        clip_bone = clip.rest[clip_end] - clip.rest[a] if clip_end is not None else np.zeros(3)
+        figure_bone = motion[j][:3, :3].T @ (place(end) - place(j)) if end is not None else np.zeros(3)
+        clip_bone = clip.rest[driven[end]] - clip.rest[a] if end is not None else np.zeros(3)
         if min(np.linalg.norm(figure_bone), np.linalg.norm(clip_bone)) < SHORT_BONE * leg:
-            out.append(Bone(j, a, None, a, figure_bone, np.eye(3)))
+            turns[j] = above
+            out.append(Bone(j, a, None, a, figure_bone, above))
             continue
-        turn = least_turn(unit(figure_bone), unit(clip_bone))
-        out.append(Bone(j, a, clip_end, int(clip.point_parent[clip_end]), figure_bone, turn))
+        turns[j] = least_turn(unit(figure_bone), unit(clip_bone))
+        out.append(Bone(j, a, driven[end], int(clip.point_parent[driven[end]]), figure_bone, turns[j]))
     return out
 
 
-def _figure_points(body: Body, humanoid: Humanoid) -> list[tuple[int, np.ndarray]]:
-    """(joint, rest point): every joint centre and every site, with the joint whose segment holds it."""
-    points = [(i, body.centre[i]) for i in range(body.size)]
-    for i, joint in enumerate(humanoid.joints):
-        if joint.segment is not None:
-            points += [(i, np.asarray(site.position, float)) for site in joint.segment.sites]
-    return points
+def _driven_ancestor(body: Body, joint: int, driven: dict[int, int]) -> int | None:
+    parent = body.parent[joint]
+    while parent >= 0 and parent not in driven:
+        parent = body.parent[parent]
+    return int(parent) if parent >= 0 else None
 
 
 def _subtree(parent: np.ndarray, joint: int) -> set[int]:
@@ -184,13 +190,7 @@ def _figure_end(body: Body, joint: int, driven: dict[int, int]) -> int | None:
     return max(same, key=reach)
 
 
-def _farthest(points, motion: np.ndarray, joints: set[int], origin: np.ndarray) -> np.ndarray:
-    """Of the points of the given joints' segments, in the base pose, the farthest from the origin."""
-    placed = [motion[j][:3, :3] @ p + motion[j][:3, 3] for j, p in points if j in joints]
-    return max(placed, key=lambda p: float(np.linalg.norm(p - origin)))
-
-
-def _farthest_clip_point(clip: ClipMotion, joint: int) -> int | None:
+def farthest_below(clip: ClipMotion, joint: int) -> int | None:
     """The clip point below a joint (End Sites included) farthest from it at rest, or None."""
     below = clip.below(joint)
     return max(below, key=lambda p: float(np.linalg.norm(clip.rest[p] - clip.rest[joint]))) if below else None
@@ -230,6 +230,41 @@ def _bone_rotation(clip: ClipMotion, bone: Bone) -> np.ndarray:
     pointing = twisted @ unit(bone.figure_bone)
     swing = least_turns(pointing, np.where(length > tol.zero, aim, pointing))
     return swing @ twisted
+
+
+def figure_tip(body: Body, humanoid: Humanoid, joint: int) -> np.ndarray:
+    """The rest point below a joint (joint centres and sites of its subtree) farthest from it."""
+    below = _subtree(body.parent, joint)
+    points = [body.centre[i] for i in below if i != joint]
+    points += [np.asarray(site.position, float) for i in below if humanoid.joints[i].segment is not None
+               for site in humanoid.joints[i].segment.sites]
+    return max(points, key=lambda p: float(np.linalg.norm(p - body.centre[joint])), default=body.centre[joint])
+
+
+def share_along(start: np.ndarray, joint: np.ndarray, tip: np.ndarray) -> float:
+    """How far a joint lies from the joint above it, as a share of the way on to the chain's tip."""
+    near, far = np.linalg.norm(joint - start), np.linalg.norm(tip - joint)
+    return float(near / max(near + far, tol.zero))
+
+
+def misplaced_ends(body: Body, humanoid: Humanoid, clip: ClipMotion, driven: dict[int, int]) -> dict[int, tuple[float, float]]:
+    """Driven joints at a chain's end that lie much nearer the driven joint above them than the clip's
+    joint does, as a share of the way to the chain's tip (less than END_SHARE of the clip's share):
+    the figure is cut elsewhere there (a toe part that is the whole forefoot), so the clip's joint is
+    not its joint. Joint -> (its share, the clip's)."""
+    out = {}
+    for e, b in driven.items():
+        above = _driven_ancestor(body, e, driven) if body.parent[e] >= 0 else None
+        if not above or any(k in driven for k in _subtree(body.parent, e) if k != e):
+            continue
+        tip = farthest_below(clip, b)
+        if tip is None:
+            continue
+        shares = (share_along(body.centre[above], body.centre[e], figure_tip(body, humanoid, e)),
+                  share_along(clip.rest[driven[above]], clip.rest[b], clip.rest[tip]))
+        if shares[0] < END_SHARE * shares[1]:
+            out[e] = shares
+    return out
 
 
 def driven_joints(body: Body, names: ClipNames) -> tuple[dict[int, int], list[str]]:

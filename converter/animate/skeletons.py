@@ -55,8 +55,9 @@ def name_clip(clip: Clip, motion_map: str | Path | None = None) -> ClipNames:
         for key in (name, plain_name(name)):
             if key in overrides:
                 hanim[i] = overrides[key]
-    hanim[0] = ROOT
     hanim = _first_of_each(hanim)
+    if ROOT not in hanim:
+        hanim[0] = ROOT
     title = tables.bvh_conventions()[convention] if convention else "named by the motion map"
     if motion_map is not None and convention:
         title += ", with the motion map"

@@ -206,19 +206,20 @@ def _is_number(word: str) -> bool:
 def _motion_header(lines: list[str], motion: int, source: str) -> tuple[int, float, int]:
     """Frames: N and Frame Time: T after MOTION; the index of the line after them."""
     found: dict[str, tuple[str, int]] = {}
-    index = motion + 1
+    index, last = motion + 1, motion + 1
     while index < len(lines) and len(found) < 2:
         text = lines[index].strip()
         index += 1
         if not text:
             continue
+        last = index
         key, colon, value = text.partition(":")
         key = " ".join(key.split()).lower()
         if not colon or key not in ("frames", "frame time"):
             raise ConversionError("MOTION needs 'Frames: N' and 'Frame Time: SECONDS' first", source, index)
         found[key] = (value.strip(), index)
     if len(found) < 2:
-        raise ConversionError("MOTION needs 'Frames: N' and 'Frame Time: SECONDS' first", source, min(index, len(lines)))
+        raise ConversionError("MOTION needs 'Frames: N' and 'Frame Time: SECONDS' first", source, last)
     (count_text, count_line), (time_text, time_line) = found["frames"], found["frame time"]
     if not count_text.isdigit():
         raise ConversionError(f"Frames must be a whole number, not {count_text[:SHOWN_TOKEN]!r}", source, count_line)
@@ -250,9 +251,12 @@ def _frames(chunk: np.ndarray, first_line: int, count: int, width: int, source: 
         at = data_lines[wrong[0]]
         raise ConversionError(f"frame {wrong[0] + 1} has {values_per_line[at]} values, and the hierarchy has "
                               f"{width} channels", source, line_of(at))
-    if len(data_lines) != count:
-        at = data_lines[count] if len(data_lines) > count else len(ends) - 1
-        raise ConversionError(f"Frames says {count}, and the file has {len(data_lines)} frames", source, line_of(at))
+    if len(data_lines) > count:
+        raise ConversionError(f"more frames than the {count} that Frames says", source, line_of(data_lines[count]))
+    if len(data_lines) < count:
+        at = data_lines[-1] if len(data_lines) else 0
+        raise ConversionError(f"the file ends after {len(data_lines)} of the {count} frames that Frames says", source,
+                              line_of(at) if len(data_lines) else first_line - 1)
     if width == 0:
         return np.zeros((count, 0))
     with warnings.catch_warnings():

@@ -128,6 +128,7 @@ async function look(page, report, index, file, name) {
   // eight looks at the routed rotations, spread over one cycle of the slowest TimeSensor, so a
   // slow page start cannot make every look fall into a pause of the motion
   report.rotations = [];
+  report.jointsAtStart = await page.evaluate(() => window.jointPoses());
   for (let look = 0; look < 8; look++) {
     await sleep(cycle ? 1000 * cycle / 8 : 150);
     report.rotations.push(await page.evaluate(() => window.routedRotations()));

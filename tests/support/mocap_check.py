@@ -322,3 +322,96 @@ def measure(played: Played, clip: Bvh, names: dict[str, str] = CMU_MAX, axes: np
     height = rest_points[:, 1].max() - rest_points[:, 1].min()
     lowest = np.array([played.surface(f)[:, 1].min() for f in fractions]) / height
     return Measures(errors, turn, (travel_figure, travel_clip), lowest, (played.cycle, clip.duration), fractions)
+
+
+STANCE_SPEED = 0.15  # leg lengths per second: a clip's heel or toe this slow stands (the tests' own threshold)
+STANCE_SAMPLES = 6  # samples a stance must last
+FEET = {"ankle": "{Side}Ankle", "toe": "{Side}Toe"}  # the clip's heel and toe (CMU 3ds Max names)
+
+
+@dataclass
+class Stances:
+    """Where the clip stands on a heel or a toe: how far the figure's same point slides in each
+    stance (leg lengths, the most from its mean place), and the figure's lowest point at those
+    instants (fractions of the height above the ground)."""
+
+    slides: dict[str, list[float]]
+    lowest: np.ndarray
+    clip_slides: dict[str, list[float]] = field(default_factory=dict)  # the clip's own point, in its leg lengths
+
+    def excess(self) -> float:
+        """How much further than the clip's own point the figure's slides in any stance, in leg lengths."""
+        return max(f - c for k in self.slides for f, c in zip(self.slides[k], self.clip_slides[k]))
+
+
+def ball_of_foot(played: Played, clip: Bvh, side: str, word: str) -> tuple[str, np.ndarray]:
+    """The figure's point that stands where the clip's toe joint does: as far along the foot, from
+    the ankle to the farthest point of the foot, as the clip's toe joint is along the clip's foot
+    (to its End Site); with the joint whose segment holds the rest point nearest it."""
+    rest = bvh_rest(clip)
+    ankle, toe = rest[f"{word}Ankle"], rest[f"{word}Toe"]
+    end = next(toe + offset for joint, offset in clip.sites if clip.names[joint] == f"{word}Toe")
+    share = np.linalg.norm(toe - ankle) / (np.linalg.norm(toe - ankle) + np.linalg.norm(end - toe))
+    top = named(played, "ankle", side)
+    foot = [top] + [n for n in played.names if _below(played, n, top)]
+    points = {n: _rest_points(played, n) for n in foot}
+    every = np.concatenate([points[n] for n in foot if len(points[n])])
+    centre = played.centre[top]
+    tip = every[np.argmax(np.linalg.norm(every - centre, axis=1))]
+    place = centre + share * (tip - centre)
+    holder = min((n for n in foot if len(points[n])), key=lambda n: np.linalg.norm(points[n] - place, axis=1).min())
+    return holder, place
+
+
+def _below(played: Played, name: str, top: str) -> bool:
+    parent = played.parent[name]
+    while parent is not None and parent != top:
+        parent = played.parent[parent]
+    return parent == top
+
+
+def _rest_points(played: Played, joint: str) -> np.ndarray:
+    """A joint's segment's rest points, or the skin points it weighs most."""
+    if played.skin is None:
+        return played.points.get(joint, np.zeros((0, 3)))
+    points, weights = played.skin
+    best = np.zeros(len(points))
+    owner = np.full(len(points), "", dtype=object)
+    for name, (index, w) in weights.items():
+        heavier = w > best[index]
+        best[index[heavier]], owner[index[heavier]] = w[heavier], name
+    return points[owner == joint]
+
+
+def stances(played: Played, clip: Bvh, feet: dict[str, str] = FEET, step: int = 4) -> Stances:
+    """The stances of the clip's heels and toes, sampled every ``step`` frames."""
+    frames = np.arange(0, len(clip.frames), step)
+    fractions = frames / (len(clip.frames) - 1)
+    source = [bvh_positions(clip, f) for f in frames]
+    moved = [played.transforms(f) for f in fractions]
+    rest = bvh_rest(clip)
+    leg = np.linalg.norm(rest["LeftKnee"] - rest["LeftHip"]) + np.linalg.norm(rest["LeftAnkle"] - rest["LeftKnee"])
+    c = played.centre
+    figure_leg = (np.linalg.norm(c[named(played, "knee", "l_")] - c[named(played, "hip", "l_")])
+                  + np.linalg.norm(c[named(played, "ankle", "l_")] - c[named(played, "knee", "l_")]))
+    slides, clip_slides, standing = {}, {}, np.zeros(len(frames), bool)
+    for stem, pattern in feet.items():
+        for side, word in (("l_", "Left"), ("r_", "Right")):
+            point = np.array([s[pattern.replace("{Side}", word)] for s in source])
+            speed = np.linalg.norm(np.gradient(point, step * clip.frame_time, axis=0), axis=1) / leg
+            joint, place = ball_of_foot(played, clip, side, word) if stem == "toe" else (
+                named(played, "ankle", side), played.centre[named(played, "ankle", side)])
+            track = np.array([(m[joint][:3, :3] @ place + m[joint][:3, 3])[[0, 2]] for m in moved])
+            edges = np.diff(np.r_[0, (speed < STANCE_SPEED).astype(int), 0])
+            for start, end in zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)):
+                if end - start >= STANCE_SAMPLES:
+                    held, own = track[start:end], point[start:end][:, [0, 2]]
+                    slides.setdefault(side + stem, []).append(
+                        float(np.linalg.norm(held - held.mean(0), axis=1).max() / figure_leg))
+                    clip_slides.setdefault(side + stem, []).append(
+                        float(np.linalg.norm(own - own.mean(0), axis=1).max() / leg))
+                    standing[start:end] = True
+    rest_points = played.skin[0] if played.skin is not None else np.concatenate(list(played.points.values()))
+    height = rest_points[:, 1].max() - rest_points[:, 1].min()
+    lowest = np.array([played.surface(f)[:, 1].min() for f in fractions[standing]]) / height
+    return Stances(slides, lowest, clip_slides)
