@@ -10,6 +10,7 @@ import pytest
 
 from cli_run import invoke
 from conftest import SAMPLES, require_shared
+from converter import tables
 from converter.animate.skeletons import detect, name_clip
 from converter.errors import ConversionError
 from converter.formats import bvh, motion_reader_for
@@ -89,6 +90,17 @@ def test_the_skeleton_is_told_by_names_and_parents(tmp_path, skeleton, title, co
     hanim = dict(zip(clip.names, names.hanim))
     assert hanim[collar] == "l_sternoclavicular"
     assert hanim[shoulder] == "l_shoulder"
+
+
+def test_parents_decide_where_the_names_do_not(tmp_path):
+    """Every joint name of this clip is in both CMU's MotionBuilder release and Mixamo's skeleton;
+    its parents (Spine under Hips, the legs under Hips) are Mixamo's."""
+    clip = bvh.read(clip_file(tmp_path, ClipSpec(skeleton="mixamo-plain")))
+    known = {skeleton: {n.lower() for n in tables.bvh_skeletons()[skeleton]} for skeleton in ("mixamo", "cmu-motionbuilder")}
+    assert all(name.lower() in known["mixamo"] and name.lower() in known["cmu-motionbuilder"] for name in clip.names)
+    assert detect(clip)[0] == "mixamo"
+    hanim = dict(zip(clip.names, name_clip(clip).hanim))
+    assert hanim["Neck"] == "vc4" and hanim["Spine"] == "vl5"  # in CMU's release, Neck stands where Spine1 does
 
 
 def test_joints_with_no_hanim_joint_fold_into_their_ancestors(tmp_path):

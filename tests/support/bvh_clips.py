@@ -40,6 +40,13 @@ SKELETONS = {
                ("mixamorig:Neck", "mixamorig:Spine2", "vc4"), ("mixamorig:Head", "mixamorig:Neck", "skullbase"),
                ("mixamorig:{Side}Shoulder", "mixamorig:Spine2", "collar"), ("mixamorig:{Side}Arm", "mixamorig:{Side}Shoulder", "shoulder"),
                ("mixamorig:{Side}ForeArm", "mixamorig:{Side}Arm", "elbow"), ("mixamorig:{Side}Hand", "mixamorig:{Side}ForeArm", "wrist")],
+    # Mixamo's names without the namespace and without Spine2: every name is also one of CMU's
+    # MotionBuilder release, and only the parents tell the two apart
+    "mixamo-plain": [("Hips", None, "root"), ("{Side}UpLeg", "Hips", "hip"), ("{Side}Leg", "{Side}UpLeg", "knee"),
+                     ("{Side}Foot", "{Side}Leg", "ankle"), ("{Side}ToeBase", "{Side}Foot", "toe"), ("Spine", "Hips", "vl5"),
+                     ("Spine1", "Spine", "vt10"), ("Neck", "Spine1", "vc4"), ("Head", "Neck", "skullbase"),
+                     ("{Side}Shoulder", "Spine1", "collar"), ("{Side}Arm", "{Side}Shoulder", "shoulder"),
+                     ("{Side}ForeArm", "{Side}Arm", "elbow"), ("{Side}Hand", "{Side}ForeArm", "wrist")],
     "cmu-motionbuilder": [("Hips", None, "root"), ("{S}HipJoint", "Hips", None), ("{Side}UpLeg", "{S}HipJoint", "hip"),
                           ("{Side}Leg", "{Side}UpLeg", "knee"), ("{Side}Foot", "{Side}Leg", "ankle"),
                           ("{Side}ToeBase", "{Side}Foot", "toe"), ("LowerBack", "Hips", None), ("Spine", "LowerBack", "vl1"),
