@@ -26,7 +26,7 @@ from converter.map_parts import map_parts, part_map
 from converter.pipeline import Options, convert
 from converter.validate import load_schema, validate
 from support.bvh_clips import Y_UP_TO_Z_UP, ClipSpec, bvh_text, measured_names
-from support.mocap_check import Measures, measure, play, read_bvh, stances
+from support.mocap_check import Measures, hand_errors, measure, play, read_bvh, stances
 from support.variants import POSTURES, unwelded
 
 CLIPS = ("131_01", "131_02")
@@ -35,6 +35,7 @@ TRAVEL, SINK, CYCLE = 0.15, 0.03, 0.02  # travel ratio off 1, fraction of the he
 # leg lengths a planted point moves at most, and at most further than the clip's own (unplanted, the
 # figures' move up to 0.042 and 0.029 further); the fraction of the height the figure stands above ground
 SLIDE, EXCESS, FLOAT = 0.025, 0.015, 0.01
+HAND = 10.0  # degrees: the hands' median error, which the rest of a T-pose decides (their landmarks differ)
 POSED = ("KoreanCharacter06Ga", "makehuman")  # posed in every posture of support/variants.py
 
 
@@ -136,7 +137,10 @@ def test_synthetic_clips_of_every_skeleton_unit_and_axis(tmp_path, spec):
     title = {"cmu-max": "CMU 3ds Max-friendly release", "mixamo": "Mixamo / MotionBuilder",
              "cmu-motionbuilder": "CMU MotionBuilder-friendly release"}[spec.skeleton]
     assert f"{title} (" in done.stderr
-    check(measure(play(target), read_bvh(clip), measured_names(spec), Y_UP_TO_Z_UP.T if spec.up == "z" else np.eye(3)))
+    played, source, axes = play(target), read_bvh(clip), Y_UP_TO_Z_UP.T if spec.up == "z" else np.eye(3)
+    m = measure(played, source, measured_names(spec), axes)
+    check(m)
+    assert np.median(hand_errors(played, source, measured_names(spec), axes, m.turn)) <= HAND
 
 
 @pytest.fixture(scope="module")

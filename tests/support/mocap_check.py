@@ -103,6 +103,9 @@ def bvh_positions(clip: Bvh, frame: int) -> dict[str, np.ndarray]:
             above = clip.names[parent]
             rotation[name] = rotation[above] @ local
             position[name] = position[above] + rotation[above] @ offset
+    for joint, offset in clip.sites:  # End Sites, as JOINT_end
+        name = clip.names[joint]
+        position[f"{name}_end"] = position[name] + rotation[name] @ offset
     return position
 
 
@@ -268,6 +271,23 @@ def unit(v: np.ndarray) -> np.ndarray:
 
 CMU_MAX = {"hip": "{Side}Hip", "knee": "{Side}Knee", "ankle": "{Side}Ankle", "shoulder": "{Side}Shoulder",
            "elbow": "{Side}Elbow", "wrist": "{Side}Wrist", "root": "Hips", "head": "Head"}
+
+
+def hand_errors(played: Played, clip: Bvh, names: dict[str, str], axes: np.ndarray, turn: float,
+                instants: int = INSTANTS) -> np.ndarray:
+    """Degrees between each hand's direction (wrist to the middle finger's base) and the clip's
+    (wrist to its End Site), after the given turn about +Y: the chain's end, which only turns as
+    its clip joint does, so its rest must have been carried over right (a T-pose's hand)."""
+    frames = np.round(np.linspace(0, len(clip.frames) - 1, instants)).astype(int)
+    out = []
+    for f in frames:
+        figure, source = played.joint_positions(f / (len(clip.frames) - 1)), bvh_positions(clip, f)
+        for side, word in (("l_", "Left"), ("r_", "Right")):
+            wrist = names["wrist"].replace("{Side}", word)
+            a = figure[side + "middle1"] - figure[named(played, "wrist", side)]
+            b = turned(axes @ (source[f"{wrist}_end"] - source[wrist]), turn)
+            out.append(np.degrees(np.arccos(np.clip(unit(a) @ unit(b), -1, 1))))
+    return np.array(out)
 
 
 @dataclass
