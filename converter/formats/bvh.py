@@ -16,7 +16,7 @@ import numpy as np
 
 from ..errors import ConversionError
 from ..model import Clip
-from .obj import _NEWLINE, _parse_numbers, _plain_text, _positions, _token_counts
+from .obj import _NEWLINE, _parse_numbers, _plain_text, _positions, _token_counts, read_bytes
 
 CHANNEL_NAMES = ("Xposition", "Yposition", "Zposition", "Xrotation", "Yrotation", "Zrotation")
 OFFSET_SIZE = 3  # numbers after OFFSET
@@ -26,15 +26,7 @@ SHOWN_TOKEN = 40  # characters of a bad token that a message shows
 def read(path: str | Path) -> Clip:
     """Read a BVH file into a Clip, or raise a ConversionError naming the file and the line."""
     path = Path(path)
-    try:
-        data = path.read_bytes()
-    except IsADirectoryError:
-        raise ConversionError("is a directory, not a BVH file", str(path)) from None
-    except FileNotFoundError:
-        raise ConversionError("no such file", str(path)) from None
-    except OSError as e:
-        raise ConversionError(f"cannot read: {e.strerror}", str(path)) from None
-    return parse(data, str(path))
+    return parse(read_bytes(path, "a BVH"), str(path))
 
 
 def parse(data: bytes, source: str = "<bvh>") -> Clip:

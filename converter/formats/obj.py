@@ -46,20 +46,25 @@ WRITTEN_DECIMALS = 6  # digits after the point of the numbers mesh_bytes writes
 def read(path: str | Path) -> Mesh:
     """Read an OBJ file, plain or gzip-compressed, into a Mesh."""
     path = Path(path)
-    try:
-        data = path.read_bytes()
-    except IsADirectoryError:
-        raise ConversionError("is a directory, not an OBJ file", str(path)) from None
-    except FileNotFoundError:
-        raise ConversionError("no such file", str(path)) from None
-    except OSError as e:
-        raise ConversionError(f"cannot read: {e.strerror}", str(path)) from None
+    data = read_bytes(path, "an OBJ")
     if data[:2] == b"\x1f\x8b":
         try:
             data = gzip.decompress(data)
         except (OSError, EOFError) as e:
             raise ConversionError(f"damaged gzip data: {e}", str(path)) from None
     return parse(data, str(path))
+
+
+def read_bytes(path: Path, kind: str) -> bytes:
+    """A file's bytes, or a one-line error naming it (kind: what the file should be, "an OBJ")."""
+    try:
+        return path.read_bytes()
+    except IsADirectoryError:
+        raise ConversionError(f"is a directory, not {kind} file", str(path)) from None
+    except FileNotFoundError:
+        raise ConversionError("no such file", str(path)) from None
+    except OSError as e:
+        raise ConversionError(f"cannot read: {e.strerror}", str(path)) from None
 
 
 def parse(data: bytes, source: str = "<obj>") -> Mesh:
