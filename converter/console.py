@@ -98,7 +98,10 @@ def describe(result, verbose: int) -> None:
         counts = np.bincount(np.concatenate([i for i, _ in humanoid.skin.weights.values()]),
                              minlength=len(humanoid.skin.geometry.points))
         say(f"skin: {len(counts)} vertices, {int((counts > 1).sum())} weighed by 2-{counts.max()} joints")
-    if result.motion is not None:
+    if result.motion is not None and result.motion.info:
+        for line in result.motion.info:
+            say(line)
+    elif result.motion is not None:
         motion = result.motion
         moving = ", ".join(i.joint for i in motion.interpolators)
         say(f"animation: {motion.name}, {motion.cycle_interval:g} s, {len(motion.interpolators[0].key)} keys on {moving}")

@@ -21,6 +21,10 @@ UP_AXES = ("y", "z")  # the OBJ's up axis, when given: by default it is the axis
 GLTF_FORMATS = ("glb", "gltf")  # of FORMATS, the glTF encodings: the humanoid for Blender, three.js, game engines
 GLTF_BUFFERS = ("embedded", "external")  # a .gltf's binary data: a data URI inside it, or NAME.bin beside it
 SCHEMA_URL = "https://www.web3d.org/specifications/"  # where `schema fetch` finds the official X3D schemas
+# Motion capture (--animation CLIP.bvh)
+MOTION_FILE_SUFFIX = ".bvh"  # an --animation file of this name is a motion-capture clip
+MOTION_NODES = ("interpolators", "hanim-motion")  # X3D 4.0 may carry the motion as one HAnimMotion node instead
+KEY_TOLERANCE = 0.5  # degrees: --key-tolerance's default
 
 
 @dataclass
@@ -39,3 +43,6 @@ class Options:
     xite_url: str | None = None  # the X_ITE script an .html page loads (default: its public CDN)
     rest_pose: str = REST_POSES[0]
     gltf_buffer: str = GLTF_BUFFERS[0]  # where a .gltf keeps its binary data
+    motion_map: str | Path | None = None  # a TOML or JSON file that names a clip's joints as H-Anim joints
+    key_tolerance: float = KEY_TOLERANCE  # degrees (and 0.5 % of the height for the root's path)
+    motion_node: str = MOTION_NODES[0]

@@ -13,8 +13,11 @@ from lxml import etree
 
 from . import __version__
 from .constants import tol
-from .kinematics import axis_angle
+from .errors import ConversionError
+from .interpolation import sampled_rotations
+from .kinematics import angles_of, axis_angle
 from .model import Geometry, Humanoid, HumanoidJoint, Motion, Segment, Site, Skin
+from .options import MOTION_NODES
 from .x3d_fields import (COORDINATE_DECIMALS, NORMAL_DECIMALS, TEXCOORD_DECIMALS, mf, mf_string, number_bytes,
                          rotation, vec3)
 
@@ -58,8 +61,11 @@ ELEMENTS = frozenset({
     "X3D", "head", "component", "meta", "Scene", "WorldInfo", "NavigationInfo", "Background", "Viewpoint",
     "HAnimHumanoid", "HAnimJoint", "HAnimSegment", "HAnimSite", "Shape", "Appearance", "Material",
     "IndexedFaceSet", "Coordinate", "Normal", "TextureCoordinate", "TimeSensor", "OrientationInterpolator",
-    "ROUTE",
+    "ROUTE", "PositionInterpolator", "HAnimMotion",
 })
+MOTION_COMPONENT_LEVEL = "2"  # of the HAnim component: what an HAnimMotion node needs
+DEFAULT_FRAME_TIME = 1 / 30  # seconds between an HAnimMotion's frames, for motion not sampled from a clip
+HANIM_MOTION_VERSION = "4.0"  # the X3D edition that has HAnimMotion
 
 
 def x3d_document(humanoid: Humanoid, motion: Motion | None = None, x3d_version: str = "3.3",
@@ -78,13 +84,42 @@ def x3d_document(humanoid: Humanoid, motion: Motion | None = None, x3d_version: 
     return with_motion(tree, motion) if motion is not None else tree
 
 
-def with_motion(tree: etree._ElementTree, motion: Motion) -> etree._ElementTree:
-    """The document with the motion's clock, interpolators and routes added to its scene, each
-    route to the DEF its joint has in the tree."""
+def with_motion(tree: etree._ElementTree, motion: Motion, motion_node: str = MOTION_NODES[0],
+                view_bounds: np.ndarray | None = None) -> etree._ElementTree:
+    """The document with the motion added: its clock, interpolators and routes in the scene, or
+    (motion_node hanim-motion, X3D 4.0) one HAnimMotion in the humanoid; when the motion moves the
+    root, the viewpoints frame view_bounds (the figure's box) wherever the root takes it."""
+    if motion.translations and view_bounds is not None:
+        _reframe(tree, motion, view_bounds)
+    if motion_node == "hanim-motion":
+        return _with_hanim_motion(tree, motion)
     scene = tree.getroot().find("Scene")
     defs = {j.get("name"): j.get("DEF") for j in scene.iter("HAnimJoint") if j.get("DEF")}
     for node in animation_nodes(motion, defs):
         scene.append(node)
+    return tree
+
+
+def _reframe(tree: etree._ElementTree, motion: Motion, bounds: np.ndarray) -> None:
+    """The viewpoints made again for the box the figure sweeps as its root moves."""
+    moves = np.concatenate([t.key_value for t in motion.translations])
+    swept = np.array([bounds[0] + np.minimum(moves.min(axis=0), 0), bounds[1] + np.maximum(moves.max(axis=0), 0)])
+    scene = tree.getroot().find("Scene")
+    old = scene.findall("Viewpoint")
+    at = list(scene).index(old[0])
+    for element in old:
+        scene.remove(element)
+    for k, viewpoint in enumerate(viewpoints(swept, each_its_own=True)):
+        scene.insert(at + k, viewpoint)
+
+
+def _with_hanim_motion(tree: etree._ElementTree, motion: Motion) -> etree._ElementTree:
+    root = tree.getroot()
+    if root.get("version") != HANIM_MOTION_VERSION:
+        raise ConversionError(f"HAnimMotion is an X3D {HANIM_MOTION_VERSION} node: use --x3d-version {HANIM_MOTION_VERSION}")
+    root.find("head").find("component").set("level", MOTION_COMPONENT_LEVEL)
+    humanoid = root.find("Scene").find("HAnimHumanoid")
+    humanoid.append(HAnimMotion(motion))
     return tree
 
 
@@ -139,14 +174,18 @@ def Background() -> etree._Element:
     return etree.Element("Background", skyColor=SKY_COLOUR)
 
 
-def viewpoints(bounds: np.ndarray) -> list[etree._Element]:
-    """A front and a side Viewpoint that frame the whole figure."""
+def viewpoints(bounds: np.ndarray, each_its_own: bool = False) -> list[etree._Element]:
+    """A front and a side Viewpoint that frame the whole figure: both at the distance that fits its
+    largest extent, or (each_its_own, for a box the figure sweeps as it moves) each at the distance
+    that fits the box as it sees it."""
     centre = bounds.mean(axis=0)
     size = bounds[1] - bounds[0]
     # fit the taller of height and width into the field of view, with a margin
-    distance = VIEW_MARGIN * max(size[1], size[0], size[2]) / 2 / np.tan(FIELD_OF_VIEW / 2)
-    front = centre + np.array([0.0, 0.0, size[2] / 2 + distance])
-    side = centre + np.array([size[0] / 2 + distance, 0.0, 0.0])
+    fit = lambda extent: VIEW_MARGIN * extent / 2 / np.tan(FIELD_OF_VIEW / 2)  # noqa: E731
+    front_distance = fit(max(size[1], size[0]) if each_its_own else max(size[1], size[0], size[2]))
+    side_distance = fit(max(size[1], size[2])) if each_its_own else front_distance
+    front = centre + np.array([0.0, 0.0, size[2] / 2 + front_distance])
+    side = centre + np.array([size[0] / 2 + side_distance, 0.0, 0.0])
     return [
         Viewpoint("Front", front, np.array([0.0, 0.0, 1.0, 0.0]), centre),
         Viewpoint("Left side", side, np.array([0.0, 1.0, 0.0, np.pi / 2]), centre),
@@ -308,6 +347,12 @@ def animation_nodes(motion: Motion, defs: dict[str, str] | None = None) -> list[
         routes.append(ROUTE(clock, "fraction_changed", name, "set_fraction"))
         routes.append(ROUTE(name, "value_changed", defs.get(interpolator.joint, def_name(interpolator.joint)),
                             "set_rotation"))
+    for translation in motion.translations:
+        name = f"{translation.joint}_{motion.name}_translation"
+        nodes.append(PositionInterpolator(name, translation.key, translation.key_value))
+        routes.append(ROUTE(clock, "fraction_changed", name, "set_fraction"))
+        routes.append(ROUTE(name, "value_changed", defs.get(translation.joint, def_name(translation.joint)),
+                            "set_translation"))
     return nodes + routes
 
 
@@ -318,3 +363,44 @@ def TimeSensor(name: str, cycle_interval: float, loop: bool) -> etree._Element:
 def OrientationInterpolator(name: str, key: np.ndarray, key_value: np.ndarray) -> etree._Element:
     return etree.Element("OrientationInterpolator", DEF=name, key=mf(key, KEY_DECIMALS),
                          keyValue=mf(key_value, KEY_DECIMALS))
+
+
+def PositionInterpolator(name: str, key: np.ndarray, key_value: np.ndarray) -> etree._Element:
+    return etree.Element("PositionInterpolator", DEF=name, key=mf(key, KEY_DECIMALS),
+                         keyValue=mf(key_value, KEY_DECIMALS))
+
+
+def HAnimMotion(motion: Motion) -> etree._Element:
+    """The motion as one HAnimMotion (X3D 4.0, HAnim 2.0 part 2): its keys played back at the clip's
+    frames, each joint's rotation as Z, Y, X Euler angles in degrees (R = Rz Ry Rx), the root's
+    translation as positions before them."""
+    frame_time = motion.frame_time or DEFAULT_FRAME_TIME
+    count = max(2, int(round(motion.cycle_interval / frame_time)) + 1)
+    fractions = np.linspace(0.0, 1.0, count)
+    moved = {t.joint: t for t in motion.translations}
+    joints, channels, columns = [], [], []
+    for interpolator in motion.interpolators:
+        angles = np.degrees(angles_of(sampled_rotations(interpolator.key, interpolator.key_value, fractions)))[:, ::-1]
+        joints.append(interpolator.joint)
+        if interpolator.joint in moved:
+            channels.append(f"6 {' '.join(POSITION_CHANNELS)} {' '.join(ROTATION_CHANNELS)}")
+            columns += [_sampled_positions(moved.pop(interpolator.joint), fractions), angles]
+        else:
+            channels.append(f"3 {' '.join(ROTATION_CHANNELS)}")
+            columns.append(angles)
+    for joint, translation in moved.items():
+        joints.append(joint)
+        channels.append(f"3 {' '.join(POSITION_CHANNELS)}")
+        columns.append(_sampled_positions(translation, fractions))
+    return etree.Element("HAnimMotion", DEF=f"{motion.name}Motion", description=motion.name, enabled="true",
+                         loop="true" if motion.loop else "false", frameDuration=f"{motion.cycle_interval / (count - 1):g}",
+                         joints=" ".join(joints), channels=" ".join(channels),
+                         values=mf(np.hstack(columns), KEY_DECIMALS))
+
+
+POSITION_CHANNELS = ("Xposition", "Yposition", "Zposition")
+ROTATION_CHANNELS = ("Zrotation", "Yrotation", "Xrotation")  # R = Rz Ry Rx, as BVH applies them in the order listed
+
+
+def _sampled_positions(translation, fractions: np.ndarray) -> np.ndarray:
+    return np.stack([np.interp(fractions, translation.key, translation.key_value[:, k]) for k in range(3)], 1)

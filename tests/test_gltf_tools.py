@@ -22,7 +22,6 @@ import numpy as np
 import pytest
 
 from conftest import REPO, SAMPLES, SHARED, sample_names, shared_models
-from converter.errors import ConversionError
 from converter.formats import output_files
 from converter.pipeline import Options, convert
 from gltf.independent import x3d_joint_centres
@@ -53,7 +52,7 @@ def figures() -> list[tuple[str, Path]]:
 
 
 def bvh_clip() -> Path | None:
-    """A motion-capture clip of ../shared/motions, for `--animation x.bvh` once the converter reads BVH."""
+    """A motion-capture clip of ../shared/motions, for `--animation x.bvh`."""
     clips = sorted((SHARED / "motions").glob("*.bvh"))
     return clips[0] if clips else None
 
@@ -71,6 +70,7 @@ def cases() -> list[Case]:
         Case("unwelded-keys", SAMPLES / "unwelded.obj", {"animation": "keys.json"}),
         Case("welded-external", SAMPLES / "welded.obj", {"gltf_buffer": "external"}, ("gltf",)),
         Case("welded-bvh", SAMPLES / "welded.obj", {"animation": "bvh"}),
+        Case("unwelded-skinned-bvh", SAMPLES / "unwelded.obj", {"animation": "bvh", "skin": "skinned"}),
     ]
     return found
 
@@ -114,17 +114,11 @@ def _setting(case: Case, folder: Path) -> dict:
 
 
 def _convert(case: Case, folder: Path, reports: Reports) -> list[Path]:
-    """The case's files, written as the pipeline writes them; none when its input is not read yet."""
+    """The case's files, written as the pipeline writes them; none when ../shared has no clip."""
     if case.name.endswith("-bvh") and bvh_clip() is None:
         reports.skipped[case.name] = f"no BVH clip in {SHARED / 'motions'}"
         return []
-    try:
-        result = convert(case.source, None, Options(**_setting(case, folder)))
-    except ConversionError as e:
-        if case.name.endswith("-bvh") and "JSON" in e.message:  # BVH: runs once --animation x.bvh is accepted
-            reports.skipped[case.name] = f"--animation x.bvh is not accepted yet: {e}"
-            return []
-        raise
+    result = convert(case.source, None, Options(**_setting(case, folder)))
     reports.joints[case.name] = ([j.name for j in result.humanoid.joints], x3d_joint_centres(result.tree))
     written = []
     for encoding in case.encodings:

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import csv
 import json
-import os
 import re
 import shutil
 import signal
@@ -23,8 +22,8 @@ import tomllib
 import pytest
 from lxml import etree
 
-from cli_run import COMMAND, clean_env, error_lines, invoke
-from conftest import SAMPLES, require_shared
+from cli_run import COMMAND, clean_env, invoke
+from conftest import SAMPLES
 
 # simple.obj's parts as Mixamo names its bones
 MIXAMO = {"hip": "Hips", "waist": "Spine", "abdomen": "Spine1", "chest": "Spine2", "neck": "Neck", "head": "Head",

@@ -1,6 +1,6 @@
 """File formats, one module each, and the registry that picks one by file name.
 
-Readers turn a path into a Mesh; encoders turn the X3D scene tree (the XML
+Readers turn a path into a Mesh, motion readers into a Clip; encoders turn the X3D scene tree (the XML
 encoding, as scene.x3d_document makes it) into bytes: ``encode(tree, **settings)``,
 where settings are the output options some encoders take (``xite_url``), ignored by
 the rest.  The encoders in FROM_RESULT take the pipeline's result instead (its
@@ -14,7 +14,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Callable
 
-from . import gltf, html_page, obj, wrl, x3d, x3dj, x3dv
+from . import bvh, gltf, html_page, obj, wrl, x3d, x3dj, x3dv
 
 READERS: dict[str, Callable] = {
     ".obj": obj.read,
@@ -35,6 +35,11 @@ SCENE_ENCODINGS = {".x3d": "XML", ".x3dv": "ClassicVRML", ".wrl": "VRML97", ".x3
 # the first bytes of a document in each encoding, for one whose name says nothing (standard input)
 SCENE_SIGNATURES = ((b"#X3D", ".x3dv"), (b"#VRML", ".wrl"), (b"{", ".x3dj"), (b"<!DOCTYPE html", ".html"),
                     (b"<html", ".html"), (b"<", ".x3d"))
+
+# Motion readers turn a path into a Clip (model.Clip), for --animation
+MOTION_READERS: dict[str, Callable] = {
+    ".bvh": bvh.read,
+}
 
 ENCODERS: dict[str, Callable] = {
     ".x3d": x3d.encode,
@@ -111,3 +116,9 @@ def scene_reader_for(path: str | Path) -> Callable | None:
     """The reader that turns a document of this name into the XML encoding's tree, or None."""
     suffix = _suffix(path, SCENE_READERS)
     return SCENE_READERS[suffix] if suffix else None
+
+
+def motion_reader_for(path: str | Path) -> Callable | None:
+    """The motion reader for a clip's file name (.bvh), or None."""
+    suffix = _suffix(path, MOTION_READERS)
+    return MOTION_READERS[suffix] if suffix else None
