@@ -316,7 +316,10 @@ def test_hostile_input_fails_in_one_line_without_a_file(hostile_files, tmp_path,
     target = tmp_path / name
     target.write_bytes(b"precious")
     (tmp_path / "out.bin").write_bytes(b"precious too")
-    done = invoke(hostile_files / case.file, target, *extra)
+    if case.animation:  # a motion clip: the figure is good, the clip is not
+        done = invoke(SAMPLES / "simple.obj", target, "--animation", hostile_files / case.file, *extra)
+    else:
+        done = invoke(hostile_files / case.file, target, *extra)
     lines = done.stderr.splitlines()
     assert done.returncode == 1 and len(lines) == 1, done.stderr
     where = f"{hostile_files / case.file}:{case.line}: " if case.line else f"{hostile_files / case.file}:"
