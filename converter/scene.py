@@ -340,19 +340,15 @@ def animation_nodes(motion: Motion, defs: dict[str, str] | None = None) -> list[
     defs = defs or {}
     clock = f"{motion.name}Clock"
     nodes = [TimeSensor(clock, motion.cycle_interval, motion.loop)]
+    tracks = [(i.joint, f"{i.joint}_{motion.name}", OrientationInterpolator, i.key, i.key_value, "set_rotation")
+              for i in motion.interpolators]
+    tracks += [(t.joint, f"{t.joint}_{motion.name}_translation", PositionInterpolator, t.key, t.key_value,
+                "set_translation") for t in motion.translations]
     routes = []
-    for interpolator in motion.interpolators:
-        name = f"{interpolator.joint}_{motion.name}"
-        nodes.append(OrientationInterpolator(name, interpolator.key, interpolator.key_value))
+    for joint, name, interpolator, key, key_value, field in tracks:
+        nodes.append(interpolator(name, key, key_value))
         routes.append(ROUTE(clock, "fraction_changed", name, "set_fraction"))
-        routes.append(ROUTE(name, "value_changed", defs.get(interpolator.joint, def_name(interpolator.joint)),
-                            "set_rotation"))
-    for translation in motion.translations:
-        name = f"{translation.joint}_{motion.name}_translation"
-        nodes.append(PositionInterpolator(name, translation.key, translation.key_value))
-        routes.append(ROUTE(clock, "fraction_changed", name, "set_fraction"))
-        routes.append(ROUTE(name, "value_changed", defs.get(translation.joint, def_name(translation.joint)),
-                            "set_translation"))
+        routes.append(ROUTE(name, "value_changed", defs.get(joint, def_name(joint)), field))
     return nodes + routes
 
 

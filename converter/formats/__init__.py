@@ -78,14 +78,18 @@ def encoding_of(path: str | Path) -> str | None:
     return suffix.lstrip(".") if suffix else None
 
 
+def _entry(path: str | Path, registry: dict[str, Callable]) -> Callable | None:
+    """The registry's function for the file name's suffix, or None."""
+    suffix = _suffix(path, registry)
+    return registry[suffix] if suffix else None
+
+
 def reader_for(path: str | Path) -> Callable | None:
-    suffix = _suffix(path, READERS)
-    return READERS[suffix] if suffix else None
+    return _entry(path, READERS)
 
 
 def encoder_for(path: str | Path) -> Callable | None:
-    suffix = _suffix(path, ENCODERS)
-    return ENCODERS[suffix] if suffix else None
+    return _entry(path, ENCODERS)
 
 
 def output_files(fmt: str, result, name: str, **settings) -> dict[str, bytes]:
@@ -114,11 +118,9 @@ def scene_suffix(path: str | Path, head: bytes = b"") -> str | None:
 
 def scene_reader_for(path: str | Path) -> Callable | None:
     """The reader that turns a document of this name into the XML encoding's tree, or None."""
-    suffix = _suffix(path, SCENE_READERS)
-    return SCENE_READERS[suffix] if suffix else None
+    return _entry(path, SCENE_READERS)
 
 
 def motion_reader_for(path: str | Path) -> Callable | None:
     """The motion reader for a clip's file name (.bvh), or None."""
-    suffix = _suffix(path, MOTION_READERS)
-    return MOTION_READERS[suffix] if suffix else None
+    return _entry(path, MOTION_READERS)
