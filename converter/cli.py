@@ -13,6 +13,7 @@ from .console import PROG, FilesBar, ProgressBar, count, describe, error, say
 from .errors import ConversionError
 from .options import (ANIMATIONS, FORMATS, GLTF_BUFFERS, GLTF_FORMATS, KEY_TOLERANCE, MOTION_FILE_SUFFIX,
                       MOTION_NODES, REST_POSES, SCHEMA_URL, SKINS, UNITS, UP_AXES, X3D_VERSIONS, Options)
+from .options import MAX_INPUT
 
 PROGRESS_FROM = 8 << 20  # bytes of input: smaller files convert in about a second
 COMPLETE_VAR = "_POSER2HANIM_COMPLETE"  # click's: _{PROG}_COMPLETE
@@ -22,6 +23,7 @@ DEFAULTS = Options()
 DEFAULT_FORMAT = FORMATS[0]  # where no file name gives the encoding
 WRL_X3D_VERSION = "3.3"  # .wrl carries H-Anim 1.1 (VRML97), whose names are --x3d-version 3.3's
 INTERRUPTED = 130  # the exit code of a run stopped by Ctrl-C: 128 + SIGINT
+SIZE_UNITS = {"": 1, "k": 1 << 10, "m": 1 << 20, "g": 1 << 30, "t": 1 << 40}  # --max-input's suffixes, binary
 
 
 def _known_output(ctx, param, value):
@@ -37,6 +39,19 @@ def _animation(ctx, param, value):
     if value is None or value in ANIMATIONS or os.path.isfile(value):
         return value
     raise click.BadParameter(f"{value!r} is no built-in motion and no file: use {param.metavar}")
+
+
+def _byte_size(ctx, param, value):
+    """A size in bytes from 123, 500M, 2G, 1.5GiB (k, M, G, T: binary multiples)."""
+    text = str(value).strip().lower().removesuffix("ib").removesuffix("b")
+    unit = text[-1:] if text[-1:] in SIZE_UNITS else ""
+    try:
+        size = float(text[:len(text) - len(unit)]) * SIZE_UNITS[unit]
+    except ValueError:
+        size = -1
+    if not 0 < size < float("inf"):
+        raise click.BadParameter(f"{value!r} is no size: give bytes, or a number with k, M, G or T (2G)")
+    return int(size)
 
 
 def _ending_in(*suffixes: str):
@@ -158,6 +173,9 @@ CONVERSION_OPTIONS = (
     click.option("-q", "--quiet", is_flag=True, help="Print errors only."),
     click.option("--progress/--no-progress", default=None,
                  help="A progress bar when stderr is a terminal [default: convert, for files over 8 MiB; batch, always]."),
+    # input limits
+    click.option("--max-input", default=f"{MAX_INPUT >> 30}G", show_default=True, callback=_byte_size, metavar="SIZE",
+                 help="Refuse an OBJ whose text (a .obj.gz's, inflated) is larger: 500M, 2G, 8G."),
 )
 
 
@@ -168,7 +186,8 @@ def conversion_options(command):
 
 
 def _options(fmt: str, units, up, part_map, schema, x3d_version, skin, smooth_weights, rest_pose, xite_url, name,
-             animation, motion_map, key_tolerance, motion_node, gltf_buffer=DEFAULTS.gltf_buffer) -> Options:
+             animation, motion_map, key_tolerance, motion_node, gltf_buffer=DEFAULTS.gltf_buffer,
+             max_input=MAX_INPUT) -> Options:
     """The pipeline's Options from the conversion options, after the checks that need several of them."""
     if smooth_weights and skin != "skinned":
         raise click.UsageError("--smooth-weights needs --skin skinned")
@@ -179,7 +198,7 @@ def _options(fmt: str, units, up, part_map, schema, x3d_version, skin, smooth_we
     return Options(units=units, up=up, part_map=part_map, schema=schema, name=name, animation=animation,
                    x3d_version=x3d_version, skin=skin, smooth_weights=smooth_weights, xite_url=xite_url,
                    rest_pose=rest_pose, gltf_buffer=gltf_buffer, motion_map=motion_map, key_tolerance=key_tolerance,
-                   motion_node=motion_node)
+                   motion_node=motion_node, max_input=max_input)
 
 
 def _check_gltf_options(fmt: str, xite_url, gltf_buffer: str) -> None:

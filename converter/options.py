@@ -25,6 +25,9 @@ SCHEMA_URL = "https://www.web3d.org/specifications/"  # where `schema fetch` fin
 MOTION_FILE_SUFFIX = ".bvh"  # an --animation file of this name is a motion-capture clip
 MOTION_NODES = ("interpolators", "hanim-motion")  # X3D 4.0 may carry the motion as one HAnimMotion node instead
 KEY_TOLERANCE = 0.5  # degrees: --key-tolerance's default
+# Input limit (--max-input): a figure of millions of vertices is a few hundred MB of text, and parsing
+# takes several times the text's size in memory, so more text than this (inflated) is refused unread
+MAX_INPUT = 2 << 30  # bytes
 
 
 @dataclass
@@ -46,3 +49,4 @@ class Options:
     motion_map: str | Path | None = None  # a TOML or JSON file that names a clip's joints as H-Anim joints
     key_tolerance: float = KEY_TOLERANCE  # degrees (and 0.5 % of the height for the root's path)
     motion_node: str = MOTION_NODES[0]
+    max_input: int = MAX_INPUT  # bytes of OBJ text (a .obj.gz's inflated) beyond which the input is refused

@@ -23,6 +23,7 @@ from ..model import Mesh
 from ..options import GLTF_BUFFERS
 from ..scene import SHININESS, SKIN_COLOUR
 from ._gltf_model import Nodes, SkinnedMesh, Track, joint_nodes, motion_tracks, skinned_mesh
+from ._input import too_big
 
 EXTERNAL = GLTF_BUFFERS[1]  # the buffer beside a .gltf, as NAME.bin, rather than inside it
 DATA_URI = "data:application/octet-stream;base64,"
@@ -202,10 +203,10 @@ def _add_animation(document, blob: _Blob, tracks: list[Track], motion) -> None:
                                          extras={"loop": bool(motion.loop), "cycleInterval": float(motion.cycle_interval)}))
 
 
-def read(path: str | Path) -> Mesh:
+def read(path: str | Path, max_input: int | None = None) -> Mesh:
     """A segmented figure from a .glb or .gltf: a group per node that shows a mesh, named by the node
     and its mesh, its triangles moved into the scene's frame by the node's transforms; as obj.read's
-    Mesh (texture coordinates with OBJ's v, up from the bottom)."""
+    Mesh (texture coordinates with OBJ's v, up from the bottom). A file over max_input bytes is refused."""
     import trimesh  # only a glTF input pays for its import
 
     path = Path(path)
@@ -213,6 +214,8 @@ def read(path: str | Path) -> Mesh:
         raise ConversionError("is a directory, not a glTF file", str(path))
     if not path.exists():
         raise ConversionError("no such file", str(path))
+    if max_input is not None and path.stat().st_size > max_input:
+        raise too_big(max_input, str(path), path.stat().st_size)
     try:
         scene = trimesh.load(str(path), force="scene", process=False)
     except Exception as e:  # trimesh's loaders raise many kinds: each is the file's fault here

@@ -9,7 +9,6 @@ vertex or per face, except to find and report the first bad line.
 
 from __future__ import annotations
 
-import gzip
 import os
 import threading
 import warnings
@@ -19,11 +18,14 @@ import numpy as np
 
 from ..errors import ConversionError
 from ..model import Mesh
+from ..options import MAX_INPUT
 from ..runtime import blockwise
+from ._input import GZIP_MAGIC, inflate, read_bytes
 
 _SPACE, _NEWLINE, _HASH, _SLASH, _BACKSLASH, _CR = 32, 10, 35, 47, 92, 13
 _WHITESPACE = np.zeros(256, dtype=bool)
 _WHITESPACE[[9, 10, 11, 12, 13, 32]] = True
+_BLANK = np.array([_SPACE], np.uint8)
 
 # Statements that a reader of polygon meshes passes over.
 _IGNORED = {
@@ -42,37 +44,28 @@ _INDEX_NAMES = {V: "vertex", VT: "texture coordinate", VN: "normal"}
 _MAX_RUNS = 4096
 _BLOCK = 1 << 22  # bytes scanned at a time
 WRITTEN_DECIMALS = 6  # digits after the point of the numbers mesh_bytes writes
+NO_FACES = "no faces: the file holds no polygon mesh"
 
 
-def read(path: str | Path) -> Mesh:
-    """Read an OBJ file, plain or gzip-compressed, into a Mesh."""
+def read(path: str | Path, max_input: int = MAX_INPUT) -> Mesh:
+    """Read an OBJ file, plain or gzip-compressed, into a Mesh; refuse one whose text is over
+    max_input bytes."""
     path = Path(path)
-    data = read_bytes(path, "an OBJ")
-    if data[:2] == b"\x1f\x8b":
-        try:
-            data = gzip.decompress(data)
-        except (OSError, EOFError) as e:
-            raise ConversionError(f"damaged gzip data: {e}", str(path)) from None
-    return parse(data, str(path))
+    data = read_bytes(path, "an OBJ", max_input)
+    if data[:2] == GZIP_MAGIC:
+        data = inflate(data, str(path), max_input)
+    return parse(data, str(path), faces_required=True)
 
 
-def read_bytes(path: Path, kind: str) -> bytes:
-    """A file's bytes, or a one-line error naming it (kind: what the file should be, "an OBJ")."""
-    try:
-        return path.read_bytes()
-    except IsADirectoryError:
-        raise ConversionError(f"is a directory, not {kind} file", str(path)) from None
-    except FileNotFoundError:
-        raise ConversionError("no such file", str(path)) from None
-    except OSError as e:
-        raise ConversionError(f"cannot read: {e.strerror}", str(path)) from None
-
-
-def parse(data: bytes, source: str = "<obj>") -> Mesh:
-    """Parse the bytes of an OBJ file."""
+def parse(data: bytes, source: str = "<obj>", faces_required: bool = False) -> Mesh:
+    """Parse the bytes of an OBJ file; with faces_required, refuse one without faces before its
+    numbers are parsed (as the conversion would refuse it after)."""
     _reject_non_text(data, source)
     data = _plain_text(data)
     lines = _Lines(data, source)
+    line_count = max(1, len(lines.physical_newlines) + (not data.endswith(b"\n")))
+    if faces_required and not np.any(lines.kind == F):
+        raise ConversionError(NO_FACES, source, line_count)
     # of a bad vertex and a bad face, the earlier line is reported.  The vertices are parsed in a
     # thread of their own: numpy parses floats holding the GIL, and the faces mostly without it.
     # The warning filter is the process's, so it is set once here around both.
@@ -85,7 +78,7 @@ def parse(data: bytes, source: str = "<obj>") -> Mesh:
         vertices=vertices,
         texcoords=texcoords if len(texcoords) else None,
         normals=normals if len(normals) else None,
-        line_count=max(1, len(lines.physical_newlines) + (not data.endswith(b"\n"))),
+        line_count=line_count,
         **faces,
     )
 
@@ -177,10 +170,7 @@ class _Lines:
 
     def _classify(self) -> np.ndarray:
         length = self.ends - self.starts
-        last = max(len(self.buf) - 1, 0)
-        head = self._byte_at(np.minimum(self.starts[:, None] + np.arange(3), last))  # each line's first 3 bytes
-        head[length[:, None] <= np.arange(3)] = _SPACE
-        b0, b1, b2 = head.T
+        b0, b1, b2 = (self._head_byte(k, length) for k in range(3))  # each line's first 3 bytes
         blank1, blank2 = _WHITESPACE[b1], _WHITESPACE[b2]
         is_v = b0 == ord("v")
         kind = np.full(len(self.starts), -1, dtype=np.int8)
@@ -195,8 +185,14 @@ class _Lines:
             kind[index] = self._classify_slowly(index)
         return kind
 
-    def _byte_at(self, positions: np.ndarray) -> np.ndarray:
-        return self.buf[positions] if len(self.buf) else np.full(positions.shape, _SPACE, np.uint8)
+    def _head_byte(self, k: int, length: np.ndarray) -> np.ndarray:
+        """Each line's byte k, a blank where the line is shorter; one column at a time, as the
+        starts' own integers, so that no temporary is several times the starts' size."""
+        if not len(self.buf):
+            return np.full(len(self.starts), _SPACE, np.uint8)
+        byte = self.buf[np.minimum(self.starts + k, len(self.buf) - 1)]
+        byte[length <= k] = _SPACE
+        return byte
 
     def _classify_slowly(self, index: int) -> int:
         """Lines with leading blanks, blank lines, and statements that are passed over."""
@@ -253,7 +249,8 @@ def _gather(lines: _Lines, index: np.ndarray, kind: int) -> tuple[np.ndarray, np
     first = index[np.r_[0, breaks]]
     last = index[np.r_[breaks - 1, len(index) - 1]]
     starts, ends = lines.starts, lines.ends
-    chunk = np.concatenate([lines.buf[s:e] for s, e in zip(starts[first].tolist(), ends[last].tolist())])
+    # a blank after the last line, so that numpy parses the numbers in place (_parse_piece)
+    chunk = np.concatenate([*(lines.buf[s:e] for s, e in zip(starts[first].tolist(), ends[last].tolist())), _BLANK])
     run_offset = np.cumsum(ends[last] - starts[first])
     run_offset -= ends[last] - starts[first]
     shift = np.repeat(run_offset - starts[first], np.diff(np.r_[0, breaks, len(index)]))
@@ -319,7 +316,8 @@ def _parse_numbers(chunk: np.ndarray, dtype) -> np.ndarray | None:
         blank = np.flatnonzero(chunk[len(chunk) * k // pieces:] <= _SPACE)
         cuts.append(len(chunk) * k // pieces + int(blank[0]) if len(blank) else len(chunk))
     cuts.append(len(chunk))
-    parsed = blockwise(lambda k: _parse_piece(chunk[cuts[k]:cuts[k + 1]], dtype), range(pieces), pieces > 1)
+    # each piece with the blank after it, so that numpy parses it in place (_parse_piece)
+    parsed = blockwise(lambda k: _parse_piece(chunk[cuts[k]:cuts[k + 1] + 1], dtype), range(pieces), pieces > 1)
     if any(p is None for p in parsed):
         return None
     if np.dtype(dtype).kind == "i" and all(p.dtype == np.int32 for p in parsed):
@@ -328,11 +326,13 @@ def _parse_numbers(chunk: np.ndarray, dtype) -> np.ndarray | None:
 
 
 def _parse_piece(piece: np.ndarray, dtype) -> np.ndarray | None:
-    """The numbers of a piece; numpy's warning that it stopped early counts as a failure."""
+    """The numbers of a piece; numpy's warning that it stopped early counts as a failure. numpy
+    reads an array in place but leaves out a last number that nothing follows: such a piece is
+    copied to bytes, which end in a NUL."""
     if not len(piece):
         return np.zeros(0, dtype)
     try:
-        numbers = np.fromstring(piece.tobytes(), dtype=dtype, sep=" ")
+        numbers = np.fromstring(piece if piece[-1] <= _SPACE else piece.tobytes(), dtype=dtype, sep=" ")
     except (ValueError, DeprecationWarning):
         return None
     if numbers.dtype.kind == "i" and len(numbers) and -2**31 < numbers.min() and numbers.max() < 2**31:
