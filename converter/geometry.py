@@ -6,13 +6,14 @@ each corner's vertex and each polygon's size), not on any stage's data model.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
-from scipy.spatial import cKDTree
 
 from .constants import tol
+
+if TYPE_CHECKING:
+    from scipy.spatial import cKDTree
 
 Line = tuple[np.ndarray, np.ndarray]  # a point on a line, and its unit direction
 
@@ -70,6 +71,9 @@ def edge_loops(edges: np.ndarray) -> list[np.ndarray]:
     """The edges (E x 2 vertex indices) joined into connected runs, each as its vertex indices."""
     if not len(edges):
         return []
+    from scipy.sparse import coo_matrix  # imported on use, as scipy.spatial is (bench/RUNTIME.md)
+    from scipy.sparse.csgraph import connected_components
+
     vertices, ends = np.unique(edges, return_inverse=True)
     ends = ends.reshape(-1, 2)
     graph = coo_matrix((np.ones(len(ends)), (ends[:, 0], ends[:, 1])), shape=(len(vertices),) * 2)
@@ -311,6 +315,8 @@ class PointCloud:
 
     @classmethod
     def of(cls, points: np.ndarray, cell: float, origin: np.ndarray) -> PointCloud:
+        from scipy.spatial import cKDTree  # imported on use: scipy.spatial costs a third of a second to load (bench/RUNTIME.md)
+
         keys = np.unique(cell_keys(points, cell, origin))
         return cls(points, cKDTree(points), points.min(axis=0), points.max(axis=0), keys, cell, origin)
 

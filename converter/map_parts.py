@@ -12,7 +12,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from . import tables
 from .errors import ConversionError
@@ -190,6 +189,8 @@ def _merge_unknown_groups(mesh, face_code, group_code, names, warnings) -> np.nd
         return face_code
     known_faces = np.flatnonzero(face_code >= 0)
     known_vertices, owner_face = _face_vertices(mesh, known_faces, with_owner=True)
+    from scipy.spatial import cKDTree  # imported on use (bench/RUNTIME.md)
+
     tree = cKDTree(mesh.vertices[known_vertices])
     owner_code = face_code[known_faces][owner_face]
     face_code = face_code.copy()

@@ -18,13 +18,13 @@ from typing import Callable
 from lxml import etree
 
 from . import formats
-from .animate import MocapSettings, animate, can_salute
+from .animate import animate, can_salute
 from .build_humanoid import build_humanoid, humanoid_name
 from .errors import ConversionError
 from .extract_joints import extract_joints
 from .map_parts import map_parts, part_map
 from .model import Figure, Humanoid, Motion, Skeleton
-from .options import Options
+from .options import MOTION_FILE_SUFFIX, Options
 from .rest_pose import place
 from .scene import ELEMENTS, X3D_VERSIONS, with_motion, x3d_document
 from .units import to_metres
@@ -114,7 +114,7 @@ def build(source: str | Path, options: Options, clock: _Clock | None = None) -> 
     version = X3D_VERSIONS[options.x3d_version]
     read = formats.reader_for(source) or formats.READERS[".obj"]
     clock.start("read")
-    mesh = read(source)
+    mesh = read(source, max_input=options.max_input)
     clock.start("map")
     figure = map_parts(mesh, version.hanim, part_map(version.hanim, options.part_map))
     figure = to_metres(figure, options.units, options.up)
@@ -140,7 +140,7 @@ def build(source: str | Path, options: Options, clock: _Clock | None = None) -> 
     document = _Background(x3d_document, humanoid, None, options.x3d_version, None, {"source": Path(source).name})
     clock.start("animate")
     try:
-        motion = animate(humanoid, animation, MocapSettings(options.motion_map, options.key_tolerance))
+        motion = animate(humanoid, animation, _mocap_settings(options))
     except BaseException:
         document.join()  # no writer left running behind the error (batch workers go on to the next file)
         raise
@@ -152,6 +152,15 @@ def build(source: str | Path, options: Options, clock: _Clock | None = None) -> 
         warnings += motion.warnings
     clock.stop()
     return Result(figure, skeleton, humanoid, motion, tree, warnings=warnings, timings=clock.timings)
+
+
+def _mocap_settings(options: Options):
+    """A BVH clip's settings, for a clip only: the motion-capture modules load only for one."""
+    if not str(options.animation).lower().endswith(MOTION_FILE_SUFFIX):
+        return None
+    from .animate.mocap import MocapSettings
+
+    return MocapSettings(options.motion_map, options.key_tolerance)
 
 
 def _encoder(target: str | Path):

@@ -7,6 +7,7 @@ import concurrent.futures
 import ctypes
 import functools
 import os
+import sys
 from typing import Callable, Iterable, TypeVar
 
 T = TypeVar("T")
@@ -40,6 +41,7 @@ def tune_memory() -> None:
 
 
 M_ARENA_MAX = -8  # glibc's mallopt parameter
+NUMPY_HUGEPAGE_VAR = "NUMPY_MADVISE_HUGEPAGE"  # read by numpy as it is imported: 0 asks for no huge pages
 
 
 def _one_malloc_arena() -> None:
@@ -52,13 +54,18 @@ def _one_malloc_arena() -> None:
 
 def _small_pages() -> None:
     """Ask numpy not to request transparent huge pages for big arrays where the kernel compacts
-    memory on the spot to serve them (defrag 'madvise' or 'always')."""
+    memory on the spot to serve them (defrag 'madvise' or 'always'); numpy not yet imported is told
+    by the variable it reads as it loads, so that commands that need no numpy (--help) never load it."""
     try:
         with open("/sys/kernel/mm/transparent_hugepage/defrag") as f:
             stalls = any(f"[{mode}]" in f.read() for mode in ("madvise", "always"))
     except OSError:
         return
-    if stalls:
-        from numpy._core import multiarray
+    if not stalls:
+        return
+    if "numpy" not in sys.modules:
+        os.environ[NUMPY_HUGEPAGE_VAR] = "0"
+        return
+    from numpy._core import multiarray
 
-        multiarray._set_madvise_hugepage(False)
+    multiarray._set_madvise_hugepage(False)

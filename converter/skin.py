@@ -8,7 +8,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from .geometry import median_edge
 from .model import MAX_INFLUENCES, Figure, Part, Skeleton
@@ -114,6 +113,8 @@ def _blended(figure: Figure, skeleton: Skeleton, owner: np.ndarray, local: np.nd
     starts = np.searchsorted(owner[owned], np.arange(len(figure.parts) + 1))
     vertices_of = lambda p: owned[starts[p]:starts[p + 1]]  # noqa: E731
     foreign = []
+    from scipy.spatial import cKDTree  # imported on use (bench/RUNTIME.md)
+
     for seam in seams(figure, skeleton):
         tree = cKDTree(seam.points)
         for side, other in ((vertices_of(seam.part), seam.other), (vertices_of(seam.other), seam.part)):

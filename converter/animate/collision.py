@@ -4,7 +4,6 @@ inside them (nearest vertex's normal, then the generalised winding number)."""
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from ..constants import tol
 from ..geometry import fan_corners
@@ -59,6 +58,8 @@ class _Solid:
         self.points, self.triangles = clustered(points, faces, SOLID_TRIANGLES)
         self.normals = vertex_normals(self.points, self.triangles)
         self.triangle_points = self.points[self.triangles]
+        from scipy.spatial import cKDTree  # imported on use (bench/RUNTIME.md)
+
         self.tree = cKDTree(self.points)
 
     def quick_depths(self, poses: np.ndarray, reach: float) -> np.ndarray:
