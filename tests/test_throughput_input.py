@@ -113,3 +113,21 @@ def test_a_real_figure_reads_the_same_from_gzip_in_members(tmp_path):
         a, b = getattr(plain, name), getattr(packed, name)
         assert (a is None and b is None) or np.array_equal(a, b), name
     assert plain.group_names == packed.group_names and plain.line_count == packed.line_count
+
+
+@pytest.mark.parametrize("runs", ["one run", "interleaved"])
+@pytest.mark.parametrize("end", [b"\n", b""])
+def test_numbers_parsed_in_place_match_an_independent_parse(runs, end):
+    """numpy parses the gathered numbers in place, which needs a blank after the last one: the
+    vertices and faces equal Python's own float() and int() of each token, whether the file ends in
+    a newline or not, and whether the lines gather in one run or in thousands (a byte mask)."""
+    rng = np.random.default_rng(7)
+    points = np.round(rng.normal(size=(6000, 3)) * 100, 4)
+    v_lines = [f"v {x!r} {y!r} {z!r}" for x, y, z in points.tolist()]
+    body = [line for v in v_lines for line in ((v, "vt 0.5 0.5") if runs == "interleaved" else (v,))]
+    faces = rng.integers(1, len(points) + 1, size=(3000, 3))
+    text = "\n".join(["g hip", *body, *(f"f {a} {b} {c}" for a, b, c in faces.tolist())]).encode() + end
+    mesh = obj.parse(text)
+    expected = np.array([[float(t) for t in line.split()[1:]] for line in v_lines])
+    assert np.array_equal(mesh.vertices, expected)
+    assert np.array_equal(mesh.corner_vertex, faces.ravel() - 1)
