@@ -156,6 +156,14 @@ def hanim_1_equivalents() -> dict[str, str]:
     return {row["hanim2_name"]: row["name"] for row in rows if row["hanim2_name"] and row["hanim2_name"] != row["name"]}
 
 
+@functools.lru_cache(maxsize=None)
+def hanim_1_site_equivalents() -> dict[str, str]:
+    """HAnim 2.0 end-site name -> the H-Anim 1.0 name poser-parts.tsv gives the same part's end site."""
+    one, two = poser_parts("1.0"), poser_parts("2.0")
+    return {two[p].end_site: one[p].end_site for p in one
+            if one[p].end_site and two[p].end_site and one[p].end_site != two[p].end_site}
+
+
 @dataclass(frozen=True)
 class RestDirection:
     """A row of rest-poses.tsv: a direction of the rest pose, per pose (hanim, tpose)."""

@@ -203,3 +203,17 @@ def test_pose_command_round_trip(tmp_path):
     assert after.group_names == before.group_names and np.array_equal(after.corner_vertex, before.corner_vertex)
     changed = np.linalg.norm(after.vertices - before.vertices, axis=1) > 1e-6
     assert 0.02 < changed.mean() < 0.3, "the right arm moved, the rest did not"
+
+
+@pytest.mark.parametrize("name", ["welded", "simple"])
+def test_x3d_4_salutes_as_x3d_3_3_does(name):
+    """HAnim 2.0 names change nothing of the salute: the same tip (the index fingertip, whose site
+    2.0 calls r_carpal_distal_phalanx_2_tip), the same keys and rotations on the same joints."""
+    from converter import tables
+
+    three, four = (convert(SAMPLES / f"{name}.obj", None, Options(x3d_version=v)).motion for v in ("3.3", "4.0"))
+    older = tables.hanim_1_equivalents()
+    assert [older.get(i.joint, i.joint) for i in four.interpolators] == [i.joint for i in three.interpolators]
+    for a, b in zip(three.interpolators, four.interpolators):
+        assert np.array_equal(a.key, b.key)
+        assert np.abs(a.key_value - b.key_value).max() < 1e-9

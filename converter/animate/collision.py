@@ -64,7 +64,8 @@ class _Solid:
 
     def quick_depths(self, poses: np.ndarray, reach: float) -> np.ndarray:
         points = poses.reshape(-1, 3)
-        distance, nearest = self.tree.query(points, distance_upper_bound=reach, workers=-1)
+        # one thread: for ~25 k points the threads cost what they save, and more on a busy machine
+        distance, nearest = self.tree.query(points, distance_upper_bound=reach, workers=1)
         close = np.flatnonzero(np.isfinite(distance))
         behind = np.zeros(len(points))
         behind[close] = -np.einsum("ij,ij->i", points[close] - self.points[nearest[close]], self.normals[nearest[close]])

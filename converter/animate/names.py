@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 
 from .. import tables
-from ..model import Humanoid, Motion
+from ..model import Humanoid, Motion, Segment
 
 SALUTE_JOINTS = ("r_shoulder", "r_elbow", "r_wrist", "skullbase")  # the joints the salute needs
 
@@ -17,14 +17,24 @@ def can_salute(humanoid: Humanoid) -> bool:
 
 
 def in_hanim_1_names(humanoid: Humanoid) -> Humanoid:
-    """The humanoid with HAnim 2.0 joint names turned into their H-Anim 1.0 equivalents
-    (r_radiocarpal is r_wrist); an H-Anim 1.0 humanoid unchanged."""
+    """The humanoid with HAnim 2.0 joint and end-site names turned into their H-Anim 1.0
+    equivalents (r_radiocarpal is r_wrist, r_carpal_distal_phalanx_2_tip r_index_distal_tip); an
+    H-Anim 1.0 humanoid unchanged."""
     if humanoid.version == "1.0":
         return humanoid
     rename = lambda name: tables.hanim_1_equivalents().get(name, name)  # noqa: E731
     joints = [dataclasses.replace(j, name=rename(j.name), parent=j.parent and rename(j.parent),
-                                  children=[rename(c) for c in j.children]) for j in humanoid.joints]
+                                  children=[rename(c) for c in j.children], segment=_with_1_0_sites(j.segment))
+              for j in humanoid.joints]
     return dataclasses.replace(humanoid, joints=joints)
+
+
+def _with_1_0_sites(segment: Segment | None) -> Segment | None:
+    if segment is None or not segment.sites:
+        return segment
+    sites = tables.hanim_1_site_equivalents()
+    return dataclasses.replace(segment, sites=[dataclasses.replace(s, name=sites.get(s.name, s.name))
+                                               for s in segment.sites])
 
 
 def in_names_of(humanoid: Humanoid, motion: Motion) -> Motion:
