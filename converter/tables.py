@@ -262,3 +262,29 @@ def bvh_skeletons() -> dict[str, dict[str, BvhJoint]]:
         skeletons[row["convention"]][row["joint"].lower()] = BvhJoint(row["joint"], row["parent"] or None,
                                                                       row["hanim"] or None)
     return skeletons
+
+
+@dataclass(frozen=True)
+class JointRange:
+    """A row of joint-ranges.tsv: a joint's turn about one axis (x, y, z, bone, knuckles or palm),
+    from least to most degrees."""
+
+    joint: str
+    motion: str
+    axis: str
+    least: float
+    most: float
+
+
+MIRRORED_AXES = ("y", "z", "bone", "knuckles")  # a mirror image negates the turns about these (joint-ranges.tsv)
+
+
+@functools.lru_cache(maxsize=None)
+def joint_ranges() -> tuple[JointRange, ...]:
+    """The rows of joint-ranges.tsv, with the right side's rows mirrored from the left's."""
+    rows = [JointRange(r["joint"], r["motion"], r["axis"], float(r["least"]), float(r["most"]))
+            for r in read_table("joint-ranges.tsv")]
+    right = [JointRange("r_" + r.joint[2:], r.motion, r.axis,
+                        *((-r.most, -r.least) if r.axis in MIRRORED_AXES else (r.least, r.most)))
+             for r in rows if r.joint.startswith("l_")]
+    return tuple(rows + right)

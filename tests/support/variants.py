@@ -10,6 +10,7 @@ import dataclasses
 
 import numpy as np
 
+from converter import tables
 from converter.build_humanoid import build_humanoid
 from converter.kinematics import Body, rotation_of
 from converter.model import Figure, Joint, Mesh, Skeleton
@@ -34,11 +35,18 @@ def skeleton_from(centres: dict[str, np.ndarray], root: np.ndarray, figure: Figu
 
 def posed_figure(figure: Figure, skeleton: Skeleton, posture: dict) -> tuple[Figure, dict[str, np.ndarray]]:
     """The figure posed about the skeleton's centres, and where each part's centre goes."""
+    return posed_by(figure, skeleton, {joint: rotation_of(np.array([x, y, z, np.radians(degrees)]))
+                                       for joint, (x, y, z, degrees) in posture.items()})
+
+
+def posed_by(figure: Figure, skeleton: Skeleton, turns: dict[str, np.ndarray]) -> tuple[Figure, dict[str, np.ndarray]]:
+    """The figure posed about the skeleton's centres by X3D joint rotations (joint -> 3x3), and
+    where each part's centre goes."""
     body = Body.from_humanoid(build_humanoid(figure, skeleton))
     rotations = np.tile(np.eye(3), (body.size, 1, 1))
-    for joint, (x, y, z, degrees) in posture.items():
+    for joint, rotation in turns.items():
         if joint in body.index:
-            rotations[body.index[joint]] = rotation_of(np.array([x, y, z, np.radians(degrees)]))
+            rotations[body.index[joint]] = rotation
     mesh = pose_mesh(figure, skeleton, rotations)
     motions = body.transforms_from_rotations(rotations)
     centres = {}
@@ -46,6 +54,55 @@ def posed_figure(figure: Figure, skeleton: Skeleton, posture: dict) -> tuple[Fig
         motion = motions[body.index[figure.parts[name].joint]]
         centres[name] = motion[:3, :3] @ joint.centre + motion[:3, 3]
     return dataclasses.replace(figure, mesh=mesh), centres
+
+
+# Postures within human joint ranges (schemas/joint-ranges.tsv)
+
+def range_rows(figure: Figure) -> list[tables.JointRange]:
+    """The rows of joint-ranges.tsv for the figure's joints, in the table's order."""
+    present = {_hanim_1(part.joint) for part in figure.parts.values()}
+    return [row for row in tables.joint_ranges() if row.joint in present]
+
+
+def ranged_posture(figure: Figure, skeleton: Skeleton, angles) -> dict[str, np.ndarray]:
+    """X3D joint rotations (figure's joint name -> 3x3), one angle (degrees) per row of
+    range_rows(figure): each joint turned about its rows' axes, the last row's first."""
+    centre = {_hanim_1(figure.parts[p].joint): j.centre for p, j in skeleton.joints.items() if p in figure.parts}
+    name = {_hanim_1(part.joint): part.joint for part in figure.parts.values()}
+    turns: dict[str, np.ndarray] = {}
+    for row, degrees in zip(range_rows(figure), angles):
+        axis = _range_axis(figure, skeleton, centre, row)
+        turn = rotation_of(np.r_[axis / np.linalg.norm(axis), np.radians(degrees)])
+        turns[name[row.joint]] = turns.get(name[row.joint], np.eye(3)) @ turn
+    return turns
+
+
+def random_angles(figure: Figure, rng: np.random.Generator) -> np.ndarray:
+    """One angle per row of range_rows(figure), uniform within its range."""
+    rows = range_rows(figure)
+    return rng.uniform([r.least for r in rows], [r.most for r in rows])
+
+
+AXES = dict(zip("xyz", np.eye(3)))
+
+
+def _range_axis(figure: Figure, skeleton: Skeleton, centre: dict, row: tables.JointRange) -> np.ndarray:
+    """A joint-ranges.tsv row's axis in the figure as modelled."""
+    if row.axis in AXES:
+        return AXES[row.axis]
+    if row.axis == "bone":
+        children = [_hanim_1(p.joint) for p in figure.parts.values()
+                    if p.parent and _hanim_1(figure.parts[p.parent].joint) == row.joint]
+        return np.mean([centre[c] for c in children], axis=0) - centre[row.joint]
+    side = row.joint[:2]
+    knuckles = centre[side + "index1"] - centre[side + "pinky1"]
+    if row.axis == "knuckles":
+        return knuckles
+    return np.cross(centre[side + "middle1"] - centre[side + "wrist"], knuckles)
+
+
+def _hanim_1(joint: str) -> str:
+    return tables.hanim_1_equivalents().get(joint, joint)
 
 
 def unwelded(figure: Figure) -> Mesh:
