@@ -341,3 +341,11 @@ def _clamp_rotations(rotations: np.ndarray, limit: np.ndarray) -> np.ndarray:
 def rotation_vector(rotation: np.ndarray) -> np.ndarray:
     row = axis_angle(rotation)
     return row[..., :3] * row[..., 3:]
+
+
+def twist_angle(rotation: np.ndarray, axis: np.ndarray) -> float:
+    """The angle (radians) of the rotation's twist about unit axis: with R = T S, T about the axis
+    by this angle and S about an axis square to it (the swing-twist split)."""
+    row = axis_angle(rotation)
+    half = row[3] / 2
+    return float(2 * np.arctan2(np.sin(half) * (row[:3] @ axis), np.cos(half)))

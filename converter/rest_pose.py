@@ -13,18 +13,22 @@ from . import tables
 from .constants import tol
 from .extract_joints import extract_joints, standing_height
 from .geometry import unit
-from .kinematics import UP, Body, homogeneous, least_turn
-from .model import Figure, Skeleton
+from .kinematics import UP, Body, homogeneous
+from .model import Figure, Joint, Skeleton
 from .options import REST_POSES
+from .rest_turns import segment_rotations
 from .rigid import move_mesh, part_body
 
 QUARTER_TURN = 90.0  # degrees
 SNAP_DEGREES = 15.0  # a facing this close to a quarter turn is taken to be exactly it
 DISAGREE_DEGREES = 60.0  # cues for the facing further apart than this are worth a warning
-BENT_DEGREES = 15.0  # a child joint bent less than this says nothing about the twist
-MIN_BONE = 0.01  # a bone shorter than this fraction of the figure's size has no direction to go by
-SETTLE_ROUNDS = 8  # at most this many rounds of finding the joints again in the rest geometry
+SETTLE_ROUNDS = 12  # at most this many rounds of finding the joints again in the rest geometry
 SETTLED = 0.001  # joints that move less than this fraction of the height in a round have settled
+# centres not found again: a welded seam's and the root's middle, which posing does not move, and
+# the thigh's axis fit, which re-finding in the rest geometry moved further (bench/ACCURACY.md)
+FIXED_METHODS = ("welded", "centroid", "axis")
+CHILD_END_METHODS = ("sphere", "socket")  # centres in the child's own end, which move with it
+SETTLE_SHARE = 0.5  # the share of the way to where a round finds a joint on a seam that it moves
 
 
 def place(figure: Figure, skeleton: Skeleton, rest_pose: str = "as-is") -> tuple[Figure, Skeleton]:
@@ -132,37 +136,43 @@ def unposed(figure: Figure, skeleton: Skeleton, rest_pose: str) -> tuple[Figure,
 
 
 def settled(figure: Figure, skeleton: Skeleton, rest_pose: str) -> Skeleton:
-    """The skeleton with its joints on loose seams found again in the rest geometry they un-pose,
-    each round moving them to the mean of the rounds so far, until they settle (else with a warning)."""
-    moving = [name for name, joint in skeleton.joints.items() if joint.on_loose_seam]
+    """The skeleton with its joints (but those of FIXED_METHODS) found again in the rest geometry
+    they un-pose, round after round until they settle (else with a warning): a centre from the
+    child's own end is taken whole, any other half way, lest a seam's points swing it to and fro."""
+    moving = [name for name, joint in skeleton.joints.items() if joint.method.split()[0] not in FIXED_METHODS]
     if not moving:
         return skeleton
     height = standing_height(figure)
-    for rounds in range(1, SETTLE_ROUNDS + 1):
+    for _ in range(SETTLE_ROUNDS):
         again = _found_again(figure, skeleton, rest_pose, moving)
         joints = dict(skeleton.joints)
-        for name, centre in again.items():
-            mean = joints[name].centre + (centre - joints[name].centre) / (rounds + 1)
-            joints[name] = dataclasses.replace(joints[name], centre=mean)
-        step = max(float(np.linalg.norm(joints[name].centre - skeleton.joints[name].centre)) for name in moving)
+        step = 0.0
+        for name, found in again.items():
+            share = 1.0 if found.method.split()[0] in CHILD_END_METHODS + FIXED_METHODS else SETTLE_SHARE
+            offset = found.centre - joints[name].centre
+            step = max(step, float(np.linalg.norm(offset)))
+            joints[name] = dataclasses.replace(found, centre=joints[name].centre + share * offset)
         skeleton = dataclasses.replace(skeleton, joints=joints)
         if step < SETTLED * height:
             return skeleton
-    warning = (f"the joints did not settle in the rest pose: the last of {SETTLE_ROUNDS} rounds moved one "
-               f"{step / height:.1%} of the height")
+    warning = (f"the joints did not settle in the rest pose: the last of {SETTLE_ROUNDS} rounds found one "
+               f"{step / height:.1%} of the height from where it was")
     return dataclasses.replace(skeleton, warnings=skeleton.warnings + [warning])
 
 
-def _found_again(figure: Figure, skeleton: Skeleton, rest_pose: str, names: list[str]) -> dict[str, np.ndarray]:
+def _found_again(figure: Figure, skeleton: Skeleton, rest_pose: str, names: list[str]) -> dict[str, Joint]:
     """The named joints as the centre method finds them in the figure un-posed about the skeleton,
-    taken back into the posture with the segment each rests on: its parent's (the root's, its own)."""
+    taken back into the posture with the segment each rests on: its parent's (the root's, its
+    own), or its own for a centre from its own end."""
     _, _, motions, rest = _rest_geometry(figure, skeleton, rest_pose)
     found = extract_joints(rest).joints
     index = {name: i for i, name in enumerate(figure.parts)}
     back = {}
     for name in names:
-        motion = motions[index[figure.parts[name].parent or name]]
-        back[name] = motion[:3, :3].T @ (found[name].centre - motion[:3, 3])
+        own = found[name].method.split()[0] in CHILD_END_METHODS
+        motion = motions[index[name if own else figure.parts[name].parent or name]]
+        back[name] = dataclasses.replace(found[name], centre=motion[:3, :3].T @ (found[name].centre - motion[:3, 3]),
+                                         boundary=skeleton.joints[name].boundary)
     return back
 
 
@@ -170,7 +180,7 @@ def _rest_geometry(figure: Figure, skeleton: Skeleton, rest_pose: str) -> tuple[
     """The figure's body, its segments' rotations from rest, their motions back to rest, and the
     figure moved by them."""
     body = part_body(figure, skeleton)
-    world = segment_rotations(body, rest_pose)
+    world = segment_rotations(body, rest_pose, figure)
     motions = _unposing(body, world)
     return body, world, motions, dataclasses.replace(figure, mesh=move_mesh(figure, body, motions))
 
@@ -184,73 +194,6 @@ def _unposing(body: Body, world: np.ndarray) -> np.ndarray:
         centre = body.centre[i] if parent < 0 else motions[parent, :3, :3] @ body.centre[i] + motions[parent, :3, 3]
         motions[i] = homogeneous(world[i].T, centre - world[i].T @ body.centre[i])
     return motions
-
-
-def segment_rotations(body: Body, rest_pose: str) -> np.ndarray:
-    """Each segment's rotation from rest_pose to the figure's posture, in the humanoid's frame."""
-    names = [tables.hanim_1_equivalents().get(n, n) for n in body.names]
-    index = {n: i for i, n in enumerate(names)}
-    directions = tables.rest_directions()
-    bones = {d.joint: d for d in directions if d.kind == "bone"}
-    across = [d for d in directions if d.kind == "across"]
-    spine = {d.joint for d in bones.values() if d.toward == "spine"} | {"skullbase"}
-    world = np.tile(np.eye(3), (body.size, 1, 1))
-    for i in range(body.size):
-        parent = world[body.parent[i]] if body.parent[i] >= 0 else np.eye(3)
-        world[i] = parent
-        bone = bones.get(names[i])
-        toward = _toward(body, names, index, i, bone, spine) if bone else None
-        if toward is None:
-            continue
-        rest, now = np.asarray(bone.direction[rest_pose]), unit(body.centre[toward] - body.centre[i])
-        twist = _twist(body, names, index, i, toward, bone, across, bones, spine, rest_pose)
-        if twist is not None:
-            rest_side, now_side = twist
-            world[i] = _frame(now, now_side) @ _frame(rest, rest_side).T
-        else:
-            world[i] = least_turn(parent @ rest, now) @ parent
-    return world
-
-
-def _toward(body: Body, names: list[str], index: dict, i: int, bone, spine: set) -> int | None:
-    """The joint the segment of joint i points to: a child joint of i, or for the spine the next
-    spine joint up that lies more than MIN_BONE apart from i; None when there is none."""
-    children = [c for c in range(body.size) if body.parent[c] == i]
-    if bone.toward != "spine":
-        c = index.get(bone.toward)
-        return c if c in children else None
-    shortest = MIN_BONE * float(np.ptp(body.centre, axis=0).max())
-    while True:
-        c = next((c for c in children if names[c] in spine), None)
-        if c is None or np.linalg.norm(body.centre[c] - body.centre[i]) > shortest:
-            return c
-        children = [d for d in range(body.size) if body.parent[d] == c]
-
-
-def _twist(body, names, index, i, toward, bone, across, bones, spine, rest_pose):
-    """(rest side, posed side): a second direction that fixes the segment's turn about its bone."""
-    for pair in across:
-        a, b = index.get(pair.start), index.get(pair.toward)
-        if a is not None and b is not None and body.parent[a] == i == body.parent[b]:
-            return np.asarray(pair.direction[rest_pose]), body.centre[b] - body.centre[a]
-    hinge = bone.hinge[rest_pose]
-    if hinge is None:
-        return None
-    beyond = _toward(body, names, index, toward, bones[names[toward]], spine) if names[toward] in bones else None
-    if beyond is None:
-        beyond = next((c for c in range(body.size) if body.parent[c] == toward), None)
-    if beyond is None:
-        return None
-    now, next_bone = unit(body.centre[toward] - body.centre[i]), unit(body.centre[beyond] - body.centre[toward])
-    if _degrees_between(now, next_bone) < BENT_DEGREES:
-        return None
-    return np.asarray(hinge), np.cross(now, next_bone)
-
-
-def _frame(axis: np.ndarray, side: np.ndarray) -> np.ndarray:
-    """The right-handed frame of a unit axis and the part of side square to it."""
-    second = unit(side - (side @ axis) * axis)
-    return np.stack([axis, second, np.cross(axis, second)], axis=1)
 
 
 def _about_up(angle: float) -> np.ndarray:

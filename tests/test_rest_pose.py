@@ -73,13 +73,20 @@ def test_unwelded_figures_come_back_to_the_same_rest(name, posture):
 
 def test_joints_on_welded_seams_are_not_found_again():
     """MakeHuman's joints are its welded seams, or (shoulders and hips cut beside the joint) in the
-    limbs' own ends: the same in any posture, so settling leaves them as they are."""
+    limbs' own ends. A welded seam is the same in any posture, so settling leaves it exactly
+    where it is; a limb's end is found again with the limb in its rest pose, which the socket's
+    side, turning with the arm, depends on."""
     figure = figure_of(require_shared("models", "makehuman", "makehuman.obj"))
-    posed, _ = posed_figure(figure, extract_joints(figure), POSTURES["seated"])
+    posed, _ = posed_figure(figure, extract_joints(figure), POSTURES["arms_raised"])
     skeleton = extract_joints(posed)
     assert {joint.method for joint in skeleton.joints.values()} == {"welded", "welded with waist", "socket", "axis"}
-    assert not any(joint.on_loose_seam for joint in skeleton.joints.values())
-    assert settled(posed, skeleton, "hanim") is skeleton
+    again = settled(posed, skeleton, "hanim")
+    for name, joint in skeleton.joints.items():
+        if joint.method.startswith("welded"):
+            assert np.array_equal(again.joints[name].centre, joint.centre), name
+    moved = [name for name, joint in skeleton.joints.items()
+             if not np.array_equal(again.joints[name].centre, joint.centre)]
+    assert {skeleton.joints[name].method for name in moved} <= {"socket", "axis"} and moved
 
 
 @pytest.mark.parametrize("rest_pose, upper_arm", [("hanim", (0, -1, 0)), ("tpose", (1, 0, 0))])
