@@ -137,12 +137,13 @@ def unposed(figure: Figure, skeleton: Skeleton, rest_pose: str) -> tuple[Figure,
 
 def settled(figure: Figure, skeleton: Skeleton, rest_pose: str) -> Skeleton:
     """The skeleton with its joints (but those of FIXED_METHODS) found again in the rest geometry
-    they un-pose, round after round until they settle (else with a warning): a centre from the
-    child's own end is taken whole, any other half way, lest a seam's points swing it to and fro."""
+    they un-pose, round after round until they settle (else as found in the posture, with a
+    warning): a centre from the child's own end is taken whole, any other half way."""
     moving = [name for name, joint in skeleton.joints.items() if joint.method.split()[0] not in FIXED_METHODS]
     if not moving:
         return skeleton
     height = standing_height(figure)
+    given = skeleton
     for _ in range(SETTLE_ROUNDS):
         again = _found_again(figure, skeleton, rest_pose, moving)
         joints = dict(skeleton.joints)
@@ -156,8 +157,8 @@ def settled(figure: Figure, skeleton: Skeleton, rest_pose: str) -> Skeleton:
         if step < SETTLED * height:
             return skeleton
     warning = (f"the joints did not settle in the rest pose: the last of {SETTLE_ROUNDS} rounds found one "
-               f"{step / height:.1%} of the height from where it was")
-    return dataclasses.replace(skeleton, warnings=skeleton.warnings + [warning])
+               f"{step / height:.1%} of the height from where it was; kept where the posture has them")
+    return dataclasses.replace(given, warnings=given.warnings + [warning])
 
 
 def _found_again(figure: Figure, skeleton: Skeleton, rest_pose: str, names: list[str]) -> dict[str, Joint]:

@@ -73,9 +73,9 @@ def test_unwelded_figures_come_back_to_the_same_rest(name, posture):
 
 def test_joints_on_welded_seams_are_not_found_again():
     """MakeHuman's joints are its welded seams, or (shoulders and hips cut beside the joint) in the
-    limbs' own ends. A welded seam is the same in any posture, so settling leaves it exactly
-    where it is; a limb's end is found again with the limb in its rest pose, which the socket's
-    side, turning with the arm, depends on."""
+    limbs' own ends. A welded seam is the same in any posture, and so is the thigh's axis fit,
+    so settling leaves them exactly where they are; a shoulder's socket is found again with the
+    arm in its rest pose, which the socket's side, turning with the arm, depends on."""
     figure = figure_of(require_shared("models", "makehuman", "makehuman.obj"))
     posed, _ = posed_figure(figure, extract_joints(figure), POSTURES["arms_raised"])
     skeleton = extract_joints(posed)
@@ -86,7 +86,7 @@ def test_joints_on_welded_seams_are_not_found_again():
             assert np.array_equal(again.joints[name].centre, joint.centre), name
     moved = [name for name, joint in skeleton.joints.items()
              if not np.array_equal(again.joints[name].centre, joint.centre)]
-    assert {skeleton.joints[name].method for name in moved} <= {"socket", "axis"} and moved
+    assert {skeleton.joints[name].method for name in moved} <= {"socket"} and moved
 
 
 @pytest.mark.parametrize("rest_pose, upper_arm", [("hanim", (0, -1, 0)), ("tpose", (1, 0, 0))])
