@@ -12,7 +12,7 @@ from .constants import tol
 from .geometry import unit
 from .kinematics import Body, least_turn, rotation_of, twist_angle
 from .model import Figure
-from .rest_cues import flat_normal, long_axis, mirror_axis, own_vertices, sole_normal
+from .rest_cues import flat_normal, long_axis, mirror_axis, own_triangles, own_vertices, sole_normal
 
 BENT_DEGREES = 15.0  # a child joint bent less than this says nothing about the twist
 MIN_BONE = 0.01  # a bone shorter than this fraction of the figure's size has no direction to go by
@@ -160,12 +160,8 @@ def _sole(posture: _Posture, i: int, row, parent: np.ndarray, world: np.ndarray)
     square to that, forward."""
     centre = posture.body.centre[i]
     points = posture.points(i)
-    mesh = posture.figure.mesh
-    part = list(posture.figure.parts.values())[i]
-    own = np.zeros(len(mesh.vertices), bool)
-    own[own_vertices(posture.figure, part.name)] = True
-    triangles = mesh.triangles(part.faces)
-    normal = sole_normal(mesh.vertices, triangles[own[triangles].all(axis=1)], centre) if len(points) else None
+    triangles = own_triangles(posture.figure, list(posture.figure.parts)[i])
+    normal = sole_normal(posture.figure.mesh.vertices, triangles, centre) if len(points) else None
     forward = posture.reach(i, row.toward)
     if normal is None or forward is None or np.linalg.norm(np.cross(normal, forward)) < np.sin(np.radians(BENT_DEGREES)):
         return None
