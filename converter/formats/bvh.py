@@ -16,7 +16,8 @@ import numpy as np
 
 from ..errors import ConversionError
 from ..model import Clip
-from .obj import _NEWLINE, _parse_numbers, _plain_text, _positions, _token_counts, read_bytes
+from ._decimal import parse_decimals
+from .obj import _NEWLINE, _parse_numbers, _plain_text, _positions, _token_bounds, _token_counts, read_bytes
 
 CHANNEL_NAMES = ("Xposition", "Yposition", "Zposition", "Xrotation", "Yrotation", "Zrotation")
 OFFSET_SIZE = 3  # numbers after OFFSET
@@ -235,7 +236,8 @@ def _line_offset(data: bytes, line_index: int) -> int:
 def _frames(chunk: np.ndarray, first_line: int, count: int, width: int, source: str) -> np.ndarray:
     """The frame rows: one line of ``width`` numbers per frame, blank lines passed over."""
     ends = np.r_[_positions(chunk, _NEWLINE), len(chunk)]
-    values_per_line = _token_counts(chunk, ends)
+    token_starts, token_ends = _token_bounds(chunk)
+    values_per_line = _token_counts(token_starts, ends)
     data_lines = np.flatnonzero(values_per_line)
     line_of = lambda i: first_line + int(i)  # noqa: E731
     wrong = np.flatnonzero(values_per_line[data_lines] != width)
@@ -253,7 +255,9 @@ def _frames(chunk: np.ndarray, first_line: int, count: int, width: int, source: 
         return np.zeros((count, 0))
     with warnings.catch_warnings():
         warnings.filterwarnings("error", category=DeprecationWarning)
-        numbers = _parse_numbers(chunk, np.float64)
+        numbers = parse_decimals(chunk, token_starts, token_ends)  # the common case, fast; else numpy's parser
+        if numbers is None:
+            numbers = _parse_numbers(chunk, np.float64)
     if numbers is None or len(numbers) != count * width:
         raise _first_unparsable(chunk, ends, data_lines, first_line, source)
     rows = numbers.reshape(count, width)

@@ -20,6 +20,7 @@ from ..errors import ConversionError
 from ..model import Mesh
 from ..options import MAX_INPUT
 from ..runtime import blockwise
+from ._decimal import parse_decimals
 from ._input import GZIP_MAGIC, inflate, read_bytes
 
 _SPACE, _NEWLINE, _HASH, _SLASH, _BACKSLASH, _CR = 32, 10, 35, 47, 92, 13
@@ -281,20 +282,33 @@ def _ranges_mask(size: int, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
     return marks[:-1].view(bool)
 
 
-def _token_counts(chunk: np.ndarray, line_ends: np.ndarray) -> np.ndarray:
-    """How many whitespace-separated tokens each line has, the chunk taken a block at a time."""
+def _token_bounds(chunk: np.ndarray, with_ends: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
+    """Where each whitespace-separated token starts and (with_ends) ends, a block at a time."""
+    kind = np.int64 if len(chunk) >= 2**31 else np.int32
     if not len(chunk):
-        return np.zeros(len(line_ends), dtype=np.int64)
-    def token_starts(at: int) -> np.ndarray:
+        return np.zeros(0, kind), np.zeros(0, kind) if with_ends else None
+
+    def edges(at: int) -> tuple[np.ndarray, np.ndarray | None]:
         # the byte before the block decides whether its first byte starts a token
         piece = chunk[max(at - 1, 0):at + _BLOCK]
         blank = piece <= _SPACE  # the whitespace bytes, and control bytes that fail to parse anyway
-        found = (np.flatnonzero(blank[:-1] > blank[1:]) + (at if at else 1)).astype(np.int64 if len(chunk) >= 2**31 else np.int32)
-        return found if at or blank[0] else np.r_[0, found].astype(found.dtype)
+        offset = at if at else 1
+        starts = (np.flatnonzero(blank[:-1] > blank[1:]) + offset).astype(kind)
+        return starts, (np.flatnonzero(blank[:-1] < blank[1:]) + offset).astype(kind) if with_ends else None
 
     blocks = range(0, len(chunk), _BLOCK)
-    token_start = np.concatenate(blockwise(token_starts, blocks, len(blocks) > 1))
-    return np.diff(np.searchsorted(token_start, line_ends), prepend=0)
+    found = blockwise(edges, blocks, len(blocks) > 1)
+    head = [np.zeros(1, kind)] if chunk[0] > _SPACE else []
+    starts = np.concatenate([*head, *(s for s, _ in found)])
+    if not with_ends:
+        return starts, None
+    tail = [np.array([len(chunk)], kind)] if chunk[-1] > _SPACE else []
+    return starts, np.concatenate([*(e for _, e in found), *tail])
+
+
+def _token_counts(token_starts: np.ndarray, line_ends: np.ndarray) -> np.ndarray:
+    """How many tokens each line has, from where the tokens start and the lines end."""
+    return np.diff(np.searchsorted(token_starts, line_ends), prepend=0)
 
 
 def _positions(buf: np.ndarray, byte: int) -> np.ndarray:
@@ -348,13 +362,16 @@ def _starts(counts: np.ndarray) -> np.ndarray:
 def _number_rows(lines: _Lines, kind: int, allowed: tuple[int, ...], what: str, keep: int) -> np.ndarray:
     index = lines.of_kind(kind)
     chunk, line_ends = _gather(lines, index, kind)
-    counts = _token_counts(chunk, line_ends)
+    token_starts, token_ends = _token_bounds(chunk)
+    counts = _token_counts(token_starts, line_ends)
     bad = ~np.isin(counts, allowed)
     if bad.any():
         first = int(np.argmax(bad))
         wanted = " or ".join(map(str, allowed))
         raise lines.fail(index[first], f"a {what} needs {wanted} numbers, this line has {counts[first]}")
-    numbers = _parse_numbers(chunk, np.float64)
+    numbers = parse_decimals(chunk, token_starts, token_ends)  # the common case, fast; else numpy's parser
+    if numbers is None:
+        numbers = _parse_numbers(chunk, np.float64)
     if numbers is None or len(numbers) != counts.sum():
         raise _first_unparsable(lines, index, float, f"{what} coordinates must be numbers")
     if not len(counts):
@@ -407,7 +424,7 @@ def _faces(lines: _Lines, groups) -> dict:
     statement_index, statement_group, group_names, group_lines = groups
     index = lines.of_kind(F)
     chunk, line_ends = _gather(lines, index, F)
-    corners = _token_counts(chunk, line_ends)
+    corners = _token_counts(_token_bounds(chunk, with_ends=False)[0], line_ends)
     short = corners < 3
     if short.any():
         first = int(np.argmax(short))
