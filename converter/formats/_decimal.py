@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..runtime import blockwise
+
 _MAX_DIGITS = 18  # an int64 holds any 18 decimal digits
 _EXACT_MANTISSA = 2**53  # integers below it are exact doubles
 _MAX_FRACTION = 22  # 10**22 is the largest power of ten that a double holds exactly
@@ -30,8 +32,8 @@ def parse_decimals(chunk: np.ndarray, starts: np.ndarray, ends: np.ndarray) -> n
     if int((ends - starts).max()) > _MAX_WIDTH or not _DECIMAL_BYTE[chunk].all():
         return None
     blocks = range(0, len(starts), _TOKENS_PER_BLOCK)
-    # one block after another: the reader parses the faces in a thread alongside (obj.parse)
-    parsed = [_parse_block(chunk, starts[at:at + _TOKENS_PER_BLOCK], ends[at:at + _TOKENS_PER_BLOCK]) for at in blocks]
+    parsed = blockwise(lambda at: _parse_block(chunk, starts[at:at + _TOKENS_PER_BLOCK], ends[at:at + _TOKENS_PER_BLOCK]),
+                       blocks, len(blocks) > 1)
     if any(p is None for p in parsed):
         return None
     return np.concatenate(parsed)

@@ -10,7 +10,6 @@ vertex or per face, except to find and report the first bad line.
 from __future__ import annotations
 
 import os
-import threading
 import warnings
 from pathlib import Path
 
@@ -67,8 +66,8 @@ def parse(data: bytes, source: str = "<obj>", faces_required: bool = False) -> M
     line_count = max(1, len(lines.physical_newlines) + (not data.endswith(b"\n")))
     if faces_required and not np.any(lines.kind == F):
         raise ConversionError(NO_FACES, source, line_count)
-    # of a bad vertex and a bad face, the earlier line is reported.  The vertices are parsed in a
-    # thread of their own: numpy parses floats holding the GIL, and the faces mostly without it.
+    # of a bad vertex and a bad face, the earlier line is reported.  The vertices, then the faces:
+    # each parses in blocks over the cores, and their temporaries never coexist (bench/RUNTIME.md).
     # The warning filter is the process's, so it is set once here around both.
     with warnings.catch_warnings():
         warnings.filterwarnings("error", category=DeprecationWarning)
@@ -93,23 +92,13 @@ def _vertex_data(lines: "_Lines") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def _earliest_error(first, second):
-    """Both jobs' results, the first run in a thread of its own; when some fail, the error with
-    the earliest line."""
-    outcomes = [None, None]
-
-    def run(k, job):
+    """Both jobs' results, one after the other; when some fail, the error with the earliest line."""
+    outcomes = []
+    for job in (first, second):
         try:
-            outcomes[k] = (job(), None)
-        except BaseException as error:  # handed over below
-            outcomes[k] = (None, error)
-
-    alongside = threading.Thread(target=run, args=(0, first), daemon=True)
-    alongside.start()
-    run(1, second)
-    alongside.join()
-    for _, error in outcomes:
-        if error is not None and not isinstance(error, ConversionError):
-            raise error
+            outcomes.append((job(), None))
+        except ConversionError as error:
+            outcomes.append((None, error))
     errors = [e for _, e in outcomes if e is not None]
     if errors:
         raise min(errors, key=lambda e: e.line or 0)
