@@ -118,8 +118,8 @@ def stages(path: Path, target: Path) -> list[tuple[str, float, float]]:
     motion = animate(humanoid, "salute")
     mark("build")
     tree = write_x3d(humanoid, motion)
-    data = formats.encoder_for(target)(tree)
-    target.write_bytes(data)
+    with open(target, "wb") as file:  # as the command writes it: straight into the file (formats.WRITERS)
+        formats.WRITERS[".x3d"](tree, file)
     mark("write")
     report = validate(tree, schema, humanoid=humanoid)
     assert report.ok, report.problems[:3]

@@ -103,7 +103,7 @@ def convert(source: str | Path, target: str | Path | None, options: Options | No
         raise ConversionError(f"the X3D document fails validation: {first}{more}", str(target or source))
     if encode is not None:
         clock.start("save")
-        write_files_atomically(target, formats.output_files(fmt, result, name, **output_settings(options)))
+        write_files_atomically(target, formats.output_writers(fmt, result, name, **output_settings(options)))
     clock.stop()
     return result
 
@@ -195,9 +195,10 @@ def output_settings(options: Options) -> dict:
     return {"xite_url": options.xite_url, "gltf_buffer": options.gltf_buffer}
 
 
-def write_files_atomically(target: str | Path, files: dict[str, bytes]) -> None:
-    """Write the output and the files beside it ({file name: bytes}, the output's own name among
-    them), each to a temporary file first, then renamed, the output last: a failure leaves none."""
+def write_files_atomically(target: str | Path, files: dict[str, bytes | Callable]) -> None:
+    """Write the output and the files beside it ({file name: bytes, or a function that writes them
+    into an open binary file}, the output's own name among them), each to a temporary file first,
+    then renamed, the output last: a failure leaves none."""
     path = Path(target)
     temporaries, renamed = [], []
     try:
@@ -213,7 +214,7 @@ def write_files_atomically(target: str | Path, files: dict[str, bytes]) -> None:
         raise
 
 
-def _temporary_copy(path: Path, data: bytes) -> str:
+def _temporary_copy(path: Path, data: bytes | Callable) -> str:
     """data in a new temporary file beside path, with a new file's permissions; its name."""
     folder = path.parent if str(path.parent) else Path(".")
     try:
@@ -222,7 +223,7 @@ def _temporary_copy(path: Path, data: bytes) -> str:
         raise ConversionError(f"cannot write the output: {e.strerror}", str(path)) from None
     try:
         with os.fdopen(handle, "wb") as f:
-            f.write(data)
+            data(f) if callable(data) else f.write(data)
         umask = os.umask(0)
         os.umask(umask)
         os.chmod(temporary, FILE_MODE & ~umask)

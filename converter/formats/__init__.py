@@ -101,6 +101,20 @@ def output_files(fmt: str, result, name: str, **settings) -> dict[str, bytes]:
     return {name: ENCODERS[suffix](result.tree, **settings)}
 
 
+# Encoders that write the X3D tree straight into an open binary file: the document's bytes are
+# never in memory whole (bench/RUNTIME.md)
+WRITERS: dict[str, Callable] = {".x3d": x3d.write}
+
+
+def output_writers(fmt: str, result, name: str, **settings) -> dict[str, bytes | Callable]:
+    """output_files, with the output itself as a function that writes it into an open binary file
+    where its encoding has one in WRITERS."""
+    suffix = f".{fmt}"
+    if suffix in WRITERS:
+        return {name: lambda file: WRITERS[suffix](result.tree, file, **settings)}
+    return output_files(fmt, result, name, **settings)
+
+
 def companion_files(fmt: str, name: str, **settings) -> list[str]:
     """The names of the files an output named ``name`` in encoding fmt writes beside itself."""
     return gltf.companion_files(name, **settings) if f".{fmt}" in FROM_RESULT else []

@@ -19,6 +19,12 @@ def encode(tree: etree._ElementTree, **settings) -> bytes:
     return etree.tostring(tree, xml_declaration=True, encoding="UTF-8", pretty_print=True, doctype=doctype(version))
 
 
+def write(tree: etree._ElementTree, file, **settings) -> None:
+    """encode's bytes written into an open binary file as they are made, never held whole."""
+    version = tree.getroot().get("version", "3.3")
+    tree.write(file, xml_declaration=True, encoding="UTF-8", pretty_print=True, doctype=doctype(version))
+
+
 def safe_parser() -> etree.XMLParser:
     return etree.XMLParser(resolve_entities=False, no_network=True, load_dtd=False, huge_tree=True)
 
