@@ -12,7 +12,7 @@ from . import __version__
 from .console import PROG, FilesBar, ProgressBar, count, describe, error, say
 from .errors import ConversionError
 from .options import (ANIMATIONS, FORMATS, GLTF_BUFFERS, GLTF_FORMATS, KEY_TOLERANCE, MOTION_FILE_SUFFIX,
-                      MOTION_NODES, REST_POSES, SCHEMA_URL, SKINS, UNITS, UP_AXES, X3D_VERSIONS, Options)
+                      MOTION_NODES, REST_POSES, SCHEMA_URL, SKINS, UNITS, UP_AXES, X3D_VERSIONS, Options, is_motion_clip)
 from .options import MAX_INPUT
 
 PROGRESS_FROM = 8 << 20  # bytes of input: smaller files convert in about a second
@@ -212,7 +212,7 @@ def _check_gltf_options(fmt: str, xite_url, gltf_buffer: str) -> None:
 
 def _check_motion_options(animation, motion_map, key_tolerance, motion_node, x3d_version) -> None:
     """The motion-capture options that need a clip, and HAnimMotion that needs X3D 4.0."""
-    clip = str(animation).lower().endswith(MOTION_FILE_SUFFIX)
+    clip = is_motion_clip(animation)
     if motion_map is not None and not clip:
         raise click.UsageError(f"--motion-map needs --animation CLIP{MOTION_FILE_SUFFIX}")
     if key_tolerance != KEY_TOLERANCE and not clip:

@@ -259,10 +259,15 @@ def _arc_section(clouds: _Clouds, child: str, parent: str, seam: np.ndarray) -> 
 
 def _section_radius(clouds: _Clouds, parent: str, seam: np.ndarray, across: np.ndarray, centre: np.ndarray) -> float:
     """The median distance from centre of the parent's section outline through the seam."""
-    mesh, middle = clouds.figure.mesh, seam.mean(axis=0)
-    reach = clouds.rules.section_reach * float(np.linalg.norm(seam - middle, axis=1).max())
-    outline = section_outline(mesh.vertices, mesh.triangles(clouds.figure.parts[parent].faces), middle, across, reach)
+    mesh = clouds.figure.mesh
+    outline = section_outline(mesh.vertices, mesh.triangles(clouds.figure.parts[parent].faces), seam.mean(axis=0),
+                              across, _section_reach(clouds, seam))
     return float(np.median(np.linalg.norm(outline.reshape(-1, 3) - centre, axis=1)))
+
+
+def _section_reach(clouds: _Clouds, seam: np.ndarray) -> float:
+    """How far from the seam's middle a section's outline counts: rules.section_reach times S's extent."""
+    return clouds.rules.section_reach * float(np.linalg.norm(seam - seam.mean(axis=0), axis=1).max())
 
 
 def _across(clouds: _Clouds, child: str, parent: str) -> np.ndarray:
@@ -273,9 +278,9 @@ def _across(clouds: _Clouds, child: str, parent: str) -> np.ndarray:
 
 def _section(clouds: _Clouds, parent: str, seam: np.ndarray, across: np.ndarray) -> tuple[np.ndarray | None, str]:
     """geometry.checked_section of the parent by the plane through the seam's middle square to across."""
-    mesh, middle = clouds.figure.mesh, seam.mean(axis=0)
-    reach = clouds.rules.section_reach * float(np.linalg.norm(seam - middle, axis=1).max())
-    return checked_section(mesh.vertices, mesh.triangles(clouds.figure.parts[parent].faces), middle, across, reach)
+    mesh = clouds.figure.mesh
+    return checked_section(mesh.vertices, mesh.triangles(clouds.figure.parts[parent].faces), seam.mean(axis=0), across,
+                           _section_reach(clouds, seam))
 
 
 def _cut_beside_ball(clouds: _Clouds, child: str, seam: np.ndarray, how: str) -> bool:

@@ -42,6 +42,11 @@ def unit(v: np.ndarray) -> np.ndarray:
     return v / np.linalg.norm(v)
 
 
+def degrees_between(a: np.ndarray, b: np.ndarray) -> float:
+    """The angle between two directions, in degrees."""
+    return float(np.degrees(np.arccos(np.clip(unit(a) @ unit(b), -1, 1))))
+
+
 def units(rows: np.ndarray) -> np.ndarray:
     """Each row scaled to length 1."""
     return rows / np.linalg.norm(rows, axis=1, keepdims=True)
@@ -152,8 +157,9 @@ def is_closed(edges: np.ndarray) -> bool:
 
 def checked_section(vertices: np.ndarray, triangles: np.ndarray, origin: np.ndarray, normal: np.ndarray,
                     reach: float = np.inf) -> tuple[np.ndarray | None, str]:
-    """section_centre, and '' when its outline closes: but for at most one opening (a mesh's
-    small hole) no wider than OPENING_SEGMENTS of its longest segments; else None and why not."""
+    """The area centre of the triangles' section by the plane through origin square to normal (its
+    outline within reach of origin), and '' when the outline closes but for at most one opening (a
+    mesh's small hole) no wider than OPENING_SEGMENTS of its longest segments; else None and why not."""
     segments, edges = _reached_section(vertices, triangles, origin, normal, reach)
     if not len(segments):
         return None, "the plane misses the parent"
@@ -184,24 +190,12 @@ def outline_centre(segments: np.ndarray) -> np.ndarray | None:
     return areas @ ((middle + segments[:, 0] + segments[:, 1]) / 3) / areas.sum()
 
 
-def section_centre(vertices: np.ndarray, triangles: np.ndarray, origin: np.ndarray, normal: np.ndarray,
-                   reach: float = np.inf) -> np.ndarray | None:
-    """The area centre of the triangles' section by the plane through origin square to normal,
-    from its outline within reach of origin; None when the plane misses them or normal has no length."""
-    return outline_centre(section_outline(vertices, triangles, origin, normal, reach))
-
-
-def centre_line(vertices: np.ndarray, triangles: np.ndarray, points: np.ndarray, cap_depth: float,
-                sections: int) -> Line:
-    """The line (middle, unit direction) through the area centres of ``sections`` closed sections
-    of the surface square to the points' principal axis, ``cap_depth`` radii in from either end;
-    the principal axis when fewer than three sections close."""
-    return fitted_centre_line(vertices, triangles, points, cap_depth, sections)[0]
-
-
 def fitted_centre_line(vertices: np.ndarray, triangles: np.ndarray, points: np.ndarray, cap_depth: float,
                        sections: int) -> tuple[Line, int]:
-    """centre_line, and how many closed sections it runs through (0 for the principal axis)."""
+    """The line (middle, unit direction) through the area centres of ``sections`` closed sections
+    of the surface square to the points' principal axis, ``cap_depth`` radii in from either end,
+    and how many closed sections it runs through; the principal axis, and 0, when fewer than
+    three sections close."""
     middle, axis, along, radius = limb_axis(points, points.mean(axis=0))
     cap = cap_depth * radius
     if not along.max() - along.min() > 2 * cap:

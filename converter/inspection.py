@@ -48,8 +48,9 @@ def inspect_figure(source: str | Path, options: Options | None = None) -> dict:
         except UnmappedError as e:
             mesh = (formats.reader_for(path) or formats.READERS[".obj"])(path)
             groups = group_facts(mesh, mapping)
-            return {"source": label, "error": e.message, "groups": groups,
-                    "unknown_groups": [g for g in groups if g["part"] is None], "map_sketch": map_sketch(groups, mapping)}
+            unknown = [g for g in groups if g["part"] is None]
+            return {"source": label, "error": e.message, "groups": groups, "unknown_groups": unknown,
+                    "map_sketch": map_sketch(unknown, mapping)}
     figure, humanoid = result.figure, result.humanoid
     units = figure.units
     seams = seam_welds(figure)

@@ -28,10 +28,14 @@ def quaternions(rotations: np.ndarray) -> np.ndarray:
         chosen = pick == choice
         for k, column in enumerate(columns):
             q[chosen, k] = root[chosen] / 2 if column is None else pairs[chosen, column] / (2 * root[chosen])
-    return _continuous(q / np.linalg.norm(q, axis=1, keepdims=True))
+    return same_hemisphere(q / np.linalg.norm(q, axis=1, keepdims=True))
 
 
-def _continuous(q: np.ndarray) -> np.ndarray:
+def same_hemisphere(q: np.ndarray) -> np.ndarray:
+    """Quaternions (rows, in any component order) with their signs chosen so that each lies within
+    90 degrees of the one before: interpolating them componentwise takes the shorter arc."""
+    if len(q) < 2:
+        return q
     flips = np.cumsum(np.r_[0, np.einsum("fa,fa->f", q[1:], q[:-1]) < 0]) % 2
     return np.where(flips[:, None] == 1, -q, q)
 

@@ -110,6 +110,29 @@ def least_turn(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return rotation_of(np.r_[axis, angle])
 
 
+def least_turns(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """least_turn row by row: the smallest rotations (k x 3 x 3) carrying unit vectors a onto unit
+    vectors b (about an axis square to a where b = -a)."""
+    axes = np.cross(a, b)
+    sines, cosines = np.linalg.norm(axes, axis=1), np.einsum("ka,ka->k", a, b)
+    opposite = (sines < tol.parallel) & (cosines < 0)
+    if opposite.any():
+        side = np.where((np.abs(a[opposite, 0]) < NEAR_AXIS)[:, None], SIDE_AXES[0], SIDE_AXES[1])
+        axes[opposite] = np.cross(a[opposite], side)
+    return rotations_of(axes, np.arctan2(sines, cosines))
+
+
+def subtree(parent: np.ndarray, joint: int) -> list[int]:
+    """The joint and every joint below it, parents first (parent: each joint's parent index, -1 for
+    the root; parents come before their children)."""
+    found, inside = [joint], {joint}
+    for i in range(joint + 1, len(parent)):
+        if parent[i] in inside:
+            found.append(i)
+            inside.add(i)
+    return found
+
+
 def homogeneous(rotation: np.ndarray, translation: np.ndarray) -> np.ndarray:
     shape = np.broadcast_shapes(rotation.shape[:-2], translation.shape[:-1])
     out = np.zeros(shape + (4, 4))

@@ -50,7 +50,7 @@ def part_map(version: str = "1.0", overrides: str | Path | None = None) -> PartM
 
 
 def _apply_overrides(parts, aliases, path: Path, version: str) -> None:
-    data = _load_map_file(path)
+    data = load_map_file(path)
     unknown = set(data) - {"aliases", "parts"}
     if unknown:
         raise ConversionError(f"unknown table {sorted(unknown)[0]!r}; use 'aliases' and 'parts'", str(path))
@@ -82,7 +82,7 @@ def _apply_overrides(parts, aliases, path: Path, version: str) -> None:
         )
 
 
-def _load_map_file(path: Path, what: str = "part map", holds: str = "'aliases' and 'parts'") -> dict:
+def load_map_file(path: Path, what: str = "part map", holds: str = "'aliases' and 'parts'") -> dict:
     """A TOML (or, by its .json name, JSON) table of tables: the ``what`` file, which holds ``holds``."""
     try:
         text = path.read_bytes()

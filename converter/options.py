@@ -50,3 +50,8 @@ class Options:
     key_tolerance: float = KEY_TOLERANCE  # degrees (and 0.5 % of the height for the root's path)
     motion_node: str = MOTION_NODES[0]
     max_input: int = MAX_INPUT  # bytes of OBJ text (a .obj.gz's inflated) beyond which the input is refused
+
+
+def is_motion_clip(animation) -> bool:
+    """Whether an --animation value names a motion-capture clip (a .bvh file)."""
+    return animation is not None and str(animation).lower().endswith(MOTION_FILE_SUFFIX)

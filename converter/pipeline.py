@@ -24,7 +24,7 @@ from .errors import ConversionError
 from .extract_joints import extract_joints
 from .map_parts import map_parts, part_map
 from .model import Figure, Humanoid, Motion, Skeleton
-from .options import MOTION_FILE_SUFFIX, Options
+from .options import Options, is_motion_clip
 from .rest_pose import place
 from .scene import ELEMENTS, X3D_VERSIONS, with_motion, x3d_document
 from .units import to_metres
@@ -156,7 +156,7 @@ def build(source: str | Path, options: Options, clock: _Clock | None = None) -> 
 
 def _mocap_settings(options: Options):
     """A BVH clip's settings, for a clip only: the motion-capture modules load only for one."""
-    if not str(options.animation).lower().endswith(MOTION_FILE_SUFFIX):
+    if not is_motion_clip(options.animation):
         return None
     from .animate.mocap import MocapSettings
 

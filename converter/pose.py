@@ -19,6 +19,7 @@ from .build_humanoid import build_humanoid
 from .errors import ConversionError
 from .extract_joints import extract_joints
 from .formats import obj
+from .jobs import STDIO
 from .joint_names import figure_joint
 from .kinematics import Body
 from .map_parts import map_parts, part_map
@@ -27,7 +28,6 @@ from .rigid import move_mesh
 from .units import from_y_up, to_metres
 
 HANIM = "1.0"  # pose speaks H-Anim 1.0's joint names, as the X3D 3.3 output does
-STDIO = "-"  # as a file name: standard input or standard output
 
 
 def joint_rotations(figure: Figure, body: Body, angles: dict, source: str = "") -> np.ndarray:

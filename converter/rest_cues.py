@@ -6,7 +6,6 @@ vertices only its part's faces use, which move rigidly with it. bench/ACCURACY.m
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from .geometry import unit
 from .model import Figure
@@ -18,19 +17,24 @@ FLAT_RATIO = 0.6  # a part is flat when its thinnest spread is under this fracti
 MOST_FACES = 2000  # the sole's search compares up to this many faces, evenly spread, with one another
 
 
-def own_vertices(figure: Figure, part: str) -> np.ndarray:
-    """The vertices that only this part's faces use: they move rigidly with its segment."""
-    counts = np.bincount(np.concatenate([p.vertices for p in figure.parts.values()]),
-                         minlength=len(figure.mesh.vertices))
+def parts_using(figure: Figure) -> np.ndarray:
+    """How many parts use each vertex of the figure's mesh."""
+    return np.bincount(np.concatenate([p.vertices for p in figure.parts.values()]), minlength=len(figure.mesh.vertices))
+
+
+def own_vertices(figure: Figure, part: str, using: np.ndarray | None = None) -> np.ndarray:
+    """The vertices that only this part's faces use (using: parts_using(figure), if known): they
+    move rigidly with its segment."""
+    using = parts_using(figure) if using is None else using
     vertices = figure.parts[part].vertices
-    return vertices[counts[vertices] == 1]
+    return vertices[using[vertices] == 1]
 
 
-def own_triangles(figure: Figure, part: str) -> np.ndarray:
+def own_triangles(figure: Figure, part: str, using: np.ndarray | None = None) -> np.ndarray:
     """The part's triangles (T x 3 vertex indices) whose corners are all its own vertices."""
     triangles = figure.mesh.triangles(figure.parts[part].faces)
     own = np.zeros(len(figure.mesh.vertices), bool)
-    own[own_vertices(figure, part)] = True
+    own[own_vertices(figure, part, using)] = True
     return triangles[own[triangles].all(axis=1)]
 
 
@@ -51,6 +55,8 @@ def mirror_axis(points: np.ndarray, near: np.ndarray) -> np.ndarray | None:
     axis = axes[:, best] * np.sign(axes[:, best] @ near)
     middle = points.mean(axis=0)
     mirrored = points - 2 * np.outer((points - middle) @ axis, axis)
+    from scipy.spatial import cKDTree  # imported on use (bench/RUNTIME.md)
+
     gap = np.median(cKDTree(points).query(mirrored)[0])
     return axis if gap <= MIRROR_FIT * float(np.linalg.norm(spread)) else None
 

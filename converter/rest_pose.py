@@ -12,7 +12,7 @@ import numpy as np
 from . import tables
 from .constants import tol
 from .extract_joints import extract_joints, standing_height
-from .geometry import unit
+from .geometry import degrees_between
 from .kinematics import UP, Body, homogeneous
 from .model import Figure, Joint, Skeleton
 from .options import REST_POSES
@@ -89,7 +89,7 @@ def facing_turn(figure: Figure, skeleton: Skeleton) -> tuple[float, list[str]]:
         heading = quarter
     warnings = [f"the {name} face {np.degrees(np.arctan2(cue[0], cue[2])):.0f} degrees, the figure {heading:.0f}"
                 for name, cue in cues.items()
-                if _degrees_between(cue, forward) > DISAGREE_DEGREES]
+                if degrees_between(cue, forward) > DISAGREE_DEGREES]
     return float(np.radians(-heading)), warnings
 
 
@@ -217,8 +217,3 @@ def _points_of(figure: Figure, joints: list[str]) -> np.ndarray:
     if not parts:
         return np.zeros((0, 3))
     return figure.mesh.vertices[np.unique(np.concatenate([p.vertices for p in parts]))]
-
-
-def _degrees_between(a: np.ndarray, b: np.ndarray) -> float:
-    """The angle between two directions, in degrees."""
-    return float(np.degrees(np.arccos(np.clip(unit(a) @ unit(b), -1, 1))))

@@ -9,10 +9,10 @@ import numpy as np
 
 from . import tables
 from .constants import tol
-from .geometry import unit
-from .kinematics import Body, least_turn, rotation_of, twist_angle
+from .geometry import degrees_between, unit
+from .kinematics import Body, least_turn, rotation_of, rotations_of, twist_angle
 from .model import Figure
-from .rest_cues import flat_normal, long_axis, mirror_axis, own_triangles, own_vertices, sole_normal
+from .rest_cues import flat_normal, long_axis, mirror_axis, own_triangles, own_vertices, parts_using, sole_normal
 
 BENT_DEGREES = 15.0  # a child joint bent less than this says nothing about the twist
 MIN_BONE = 0.01  # a bone shorter than this fraction of the figure's size has no direction to go by
@@ -35,12 +35,13 @@ class _Posture:
         self.spine = {d.joint for d in self.bones.values() if d.toward == "spine"} | {"skullbase"}
         self.shortest = MIN_BONE * float(np.ptp(body.centre, axis=0).max()) if body.size else 0.0
         self._own: dict[int, np.ndarray] = {}
+        self.using = parts_using(figure)  # how many parts use each vertex
 
     def points(self, i: int) -> np.ndarray:
         """The vertices that only the part of joint i uses, in the posture."""
         if i not in self._own:
             part = list(self.figure.parts)[i]
-            self._own[i] = self.figure.mesh.vertices[own_vertices(self.figure, part)]
+            self._own[i] = self.figure.mesh.vertices[own_vertices(self.figure, part, self.using)]
         return self._own[i]
 
     def reach(self, i: int, toward: str) -> np.ndarray | None:
@@ -150,7 +151,7 @@ def _hinge(posture: _Posture, i: int, now: np.ndarray, bone):
     if beyond is None:
         return None
     next_bone = unit(body.centre[beyond] - body.centre[toward])
-    if _degrees_between(now, next_bone) < BENT_DEGREES:
+    if degrees_between(now, next_bone) < BENT_DEGREES:
         return None
     return np.asarray(hinge, float), np.cross(now, next_bone)
 
@@ -160,7 +161,7 @@ def _sole(posture: _Posture, i: int, row, parent: np.ndarray, world: np.ndarray)
     square to that, forward."""
     centre = posture.body.centre[i]
     points = posture.points(i)
-    triangles = own_triangles(posture.figure, list(posture.figure.parts)[i])
+    triangles = own_triangles(posture.figure, list(posture.figure.parts)[i], posture.using)
     normal = sole_normal(posture.figure.mesh.vertices, triangles, centre) if len(points) else None
     forward = posture.reach(i, row.toward)
     if normal is None or forward is None or np.linalg.norm(np.cross(normal, forward)) < np.sin(np.radians(BENT_DEGREES)):
@@ -228,7 +229,7 @@ def _grounded(posture: _Posture, i: int, row, parent: np.ndarray, world: np.ndar
     up, ahead = parent @ np.array([0.0, 1, 0]), parent @ np.array([0.0, 0, 1])
     centre = posture.body.centre[i]
     angles = np.radians(np.arange(-180.0, 180.0, GROUND_STEP))
-    turns = np.array([rotation_of(np.r_[axis, a]) for a in angles])
+    turns = rotations_of(np.tile(axis, (len(angles), 1)), angles)
     lowest = np.einsum("kij,nj,i->kn", turns, toe - centre, up)
     gap = lowest.min(axis=1) + centre @ up - (foot @ up).min()
     crossing = np.flatnonzero(np.sign(gap) != np.sign(np.roll(gap, -1)))
@@ -244,8 +245,3 @@ def _frame(axis: np.ndarray, side: np.ndarray) -> np.ndarray:
     """The right-handed frame of a unit axis and the part of side square to it."""
     second = unit(side - (side @ axis) * axis)
     return np.stack([axis, second, np.cross(axis, second)], axis=1)
-
-
-def _degrees_between(a: np.ndarray, b: np.ndarray) -> float:
-    """The angle between two directions, in degrees."""
-    return float(np.degrees(np.arccos(np.clip(unit(a) @ unit(b), -1, 1))))

@@ -357,13 +357,15 @@ def TimeSensor(name: str, cycle_interval: float, loop: bool) -> etree._Element:
 
 
 def OrientationInterpolator(name: str, key: np.ndarray, key_value: np.ndarray) -> etree._Element:
-    return etree.Element("OrientationInterpolator", DEF=name, key=mf(key, KEY_DECIMALS),
-                         keyValue=mf(key_value, KEY_DECIMALS))
+    return _interpolator("OrientationInterpolator", name, key, key_value)
 
 
 def PositionInterpolator(name: str, key: np.ndarray, key_value: np.ndarray) -> etree._Element:
-    return etree.Element("PositionInterpolator", DEF=name, key=mf(key, KEY_DECIMALS),
-                         keyValue=mf(key_value, KEY_DECIMALS))
+    return _interpolator("PositionInterpolator", name, key, key_value)
+
+
+def _interpolator(tag: str, name: str, key: np.ndarray, key_value: np.ndarray) -> etree._Element:
+    return etree.Element(tag, DEF=name, key=mf(key, KEY_DECIMALS), keyValue=mf(key_value, KEY_DECIMALS))
 
 
 def HAnimMotion(motion: Motion) -> etree._Element:

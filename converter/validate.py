@@ -66,7 +66,6 @@ class Uncheckable(ConversionError):
     """A file in a form that cannot be checked at all (a web page): a usage error, not a failed check."""
 
 
-safe_parser = x3d.safe_parser
 parse_document = x3d.read
 
 
@@ -522,8 +521,9 @@ def validate_file(path: str | Path, schema_path: str | Path | None = None) -> Re
         suffix = formats.scene_suffix(str(path) if str(path) != STDIN else "", head) or ".x3d"
         read = formats.SCENE_READERS.get(suffix)
         if read is None:
-            raise Uncheckable(f"cannot check {suffix} files: a web page shows the scene but is no X3D document; "
-                              "validate the .x3d (or .x3dv, .x3dj) it was made from", str(path))
+            why = ("glTF is no X3D document; the Khronos glTF-Validator checks it" if suffix in formats.FROM_RESULT else
+                   "a web page shows the scene but is no X3D document; validate the .x3d (or .x3dv, .x3dj) it was made from")
+            raise Uncheckable(f"cannot check {suffix} files: {why}", str(path))
         tree = read(readable_path)
     label = STDIN_NAME if str(path) == STDIN else str(path)
     encoding = formats.SCENE_ENCODINGS[suffix]

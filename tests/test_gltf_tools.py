@@ -116,6 +116,8 @@ def _setting(case: Case, folder: Path) -> dict:
 def _convert(case: Case, folder: Path, reports: Reports) -> list[Path]:
     """The case's files, written as the pipeline writes them; none when ../shared has no clip."""
     if case.name.endswith("-bvh") and bvh_clip() is None:
+        if os.environ.get("CI") == "true":
+            pytest.fail(f"no BVH clip in {SHARED / 'motions'}, and CI=true: the shared reference material must be present")
         reports.skipped[case.name] = f"no BVH clip in {SHARED / 'motions'}"
         return []
     result = convert(case.source, None, Options(**_setting(case, folder)))

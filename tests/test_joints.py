@@ -19,7 +19,7 @@ from converter import extract_joints as extract_joints_module
 from converter.extract_joints import (DEFAULT_RULES, dorsal_centre, extract_joints, hinge_centre, limb_end_centre,
                                      socket_centre, within_proportions)
 from converter.formats import obj
-from converter.geometry import off_axis, section_centre
+from converter.geometry import checked_section, off_axis
 from converter.kinematics import rotation_of
 from converter.map_parts import map_parts
 from converter.model import Joint
@@ -48,9 +48,9 @@ def skeleton_of(path, rules=DEFAULT_RULES):
 
 
 def centre_line(vertices, triangles, points):
-    """geometry.centre_line with the joints' rules."""
+    """geometry.fitted_centre_line's line, with the joints' rules."""
     rules = DEFAULT_RULES
-    return geometry.centre_line(vertices, triangles, points, rules.cap_depth, rules.centre_line_sections)
+    return geometry.fitted_centre_line(vertices, triangles, points, rules.cap_depth, rules.centre_line_sections)[0]
 
 
 def _xfail(name: str, reasons: dict[str, str]):
@@ -296,13 +296,14 @@ def test_a_section_centre_is_the_middle_of_the_cut_not_of_its_vertices():
     triangles = np.array([t for a, b, c, d in quads for t in ((a, b, c), (a, c, d))])
     seam = vertices[2 * n:3 * n]
     assert np.linalg.norm(seam.mean(axis=0) - [0, 2, 0]) > 0.5
-    centre = section_centre(vertices, triangles, seam.mean(axis=0), np.array([0.0, 1.0, 0.3]))
+    centre, why = checked_section(vertices, triangles, seam.mean(axis=0), np.array([0.0, 1.0, 0.3]))
+    assert why == "", why
     assert abs((centre - seam.mean(axis=0)) @ [0, 1, 0.3]) < 1e-9, "the centre lies in the plane"
     assert np.linalg.norm(centre[[0, 2]] - [0, 0]) < 0.08, centre
-    assert section_centre(vertices, triangles, np.array([0.0, 9.0, 0.0]), np.array([0.0, 1.0, 0.0])) is None
+    assert checked_section(vertices, triangles, np.array([0.0, 9.0, 0.0]), np.array([0.0, 1.0, 0.0]))[0] is None
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # no numpy warning may reach the user's terminal
-        assert section_centre(vertices, triangles, seam.mean(axis=0), np.zeros(3)) is None
+        assert checked_section(vertices, triangles, seam.mean(axis=0), np.zeros(3))[0] is None
 
 
 def test_finding_the_joints_keeps_nothing_of_the_figure_alive(monkeypatch):
@@ -414,8 +415,8 @@ def test_a_section_centre_is_the_centre_of_the_area_not_of_the_outline():
     n = len(outline)
     vertices = np.concatenate([np.c_[outline[:, 0], np.full(n, y), outline[:, 1]] for y in (0.0, 2.0)])
     triangles = np.array([t for i in range(n) for t in ((i, (i + 1) % n, n + (i + 1) % n), (i, n + (i + 1) % n, n + i))])
-    centre = section_centre(vertices, triangles, np.array([0.0, 1.0, 0.0]), np.array([0.0, 1.0, 0.0]))
-    assert np.allclose(centre, [0.02 / 1.02, 1.0, 0.0], atol=1e-9), centre
+    centre, why = checked_section(vertices, triangles, np.array([0.0, 1.0, 0.0]), np.array([0.0, 1.0, 0.0]))
+    assert why == "" and np.allclose(centre, [0.02 / 1.02, 1.0, 0.0], atol=1e-9), (centre, why)
 
 
 def _joint(part: str, name: str, y: float, method: str) -> Joint:

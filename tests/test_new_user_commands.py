@@ -168,6 +168,13 @@ def test_an_html_page_cannot_be_checked_and_says_so(tmp_path):
     assert "cannot check" in done.stderr and ".html" in done.stderr and "not well-formed" not in done.stderr
 
 
+def test_a_gltf_file_cannot_be_checked_and_says_what_it_is(tmp_path):
+    out = written(tmp_path, "simple", ".glb")
+    done = invoke("validate", out)
+    assert done.returncode == 2
+    assert "cannot check .glb files: glTF is no X3D document" in done.stderr and "web page" not in done.stderr
+
+
 # 8. schema fetch from a folder
 
 

@@ -381,3 +381,11 @@ def test_a_name_that_is_no_def_is_made_one(tmp_path, schema_dir):
         assert len({d for *_, d in defs}) == len(defs)
         assert all(re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", d) for *_, d in defs), defs[:3]
         assert all(d == f"{h}_{n}" for h, n, d in defs) and defs[0][0] == "h_3_figures", defs[:3]
+
+
+def test_inspect_of_a_mostly_unknown_figure_sketches_only_its_unknown_groups(tmp_path):
+    """Most faces unknown (the conversion fails), a few groups known: the sketch names only the others."""
+    names = {part: name for part, name in MIXAMO.items() if part not in ("hip", "head")}
+    facts = json.loads(invoke("inspect", regrouped(tmp_path / "half.obj", names), "--json").stdout)
+    assert "error" in facts
+    assert set(tomllib.loads(facts["map_sketch"])["aliases"]) == set(names.values())

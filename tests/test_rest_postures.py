@@ -8,7 +8,6 @@ import functools
 import json
 
 import numpy as np
-import pytest
 from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
 
@@ -93,7 +92,6 @@ def test_random_postures_of_a_sample_come_back_to_rest():
 
 def test_random_postures_of_a_korean_figure_come_back_to_rest():
     """One coarse, unwelded shared figure in the quick loop."""
-    name = next(iter(korean_models()))
-    if name.startswith("<"):
-        pytest.skip("../shared is absent")
+    require_shared("models")  # a skip without ../shared, a failure under CI=true
+    name = korean_models()[0]
     given(postures(name))(QUICK(lambda fractions: check(name, fractions, REACHED)))()

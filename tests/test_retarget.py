@@ -20,7 +20,7 @@ import pytest
 from lxml import etree
 
 from cli_run import invoke
-from conftest import SAMPLES, SHARED, require_shared, shared_models
+from conftest import SAMPLES, require_shared, shared_models
 from converter.formats import obj
 from converter.map_parts import map_parts, part_map
 from converter.pipeline import Options, convert
@@ -100,8 +100,6 @@ VARIANTS = (["makehuman-unwelded"] + [f"{figure}-{posture}" for figure in POSED 
 def test_unwelded_and_posed_figures_walk_as_the_clip(folder, name):
     """Posed figures kept as modelled (their rest pose is the posture: seated, arms raised) or stood
     up into H-Anim's; either way each bone points where the clip's does."""
-    if not (SHARED / "models").is_dir():
-        require_shared("models")
     _, played, source = converted(folder, name, CLIPS[0])
     check(measure(played, source))
 
@@ -217,7 +215,7 @@ def test_x3d_4_writes_interpolators_or_one_hanim_motion(tmp_path, walk, schema_d
     (("--motion-node", "hanim-motion"), "needs --x3d-version 4.0"),
     (("--motion-map", "map.toml"), "--motion-map needs --animation CLIP.bvh"),
     (("--key-tolerance", "1"), "--key-tolerance needs --animation CLIP.bvh"),
-    (("--key-tolerance", "-1", "--animation", "walk.bvh"), "-1"),
+    (("--key-tolerance", "-1", "--animation", "walk.bvh"), "not in the range x>=0"),
 ])
 def test_motion_options_are_usage_errors_alone(tmp_path, args, words):
     done = invoke(SAMPLES / "simple.obj", tmp_path / "out.x3d", *args)

@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..model import Humanoid, Motion
-from ..options import MOTION_FILE_SUFFIX
+from ..options import is_motion_clip
 from .collision import Obstacles
 from .keyframes import load_json_object, motion_from_data, motion_from_file, named_joint, rotation_from_spec
 from .names import SALUTE_JOINTS, can_salute, in_hanim_1_names, in_hanim_1_names_of, in_names_of
@@ -47,7 +47,7 @@ def animate(humanoid: Humanoid, animation: str | Path | None = "salute",
         return None
     if animation == "salute":
         return salute(humanoid)
-    if Path(animation).name.lower().endswith(MOTION_FILE_SUFFIX):
+    if is_motion_clip(animation):
         from .mocap import MocapSettings, motion_from_bvh
 
         return motion_from_bvh(humanoid, Path(animation), mocap or MocapSettings())

@@ -12,10 +12,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..constants import tol
-from ..kinematics import Body, FORWARD
+from ..kinematics import Body, FORWARD, least_turns
 from ..interpolation import matrices, quaternions, slerp
 from .frames import heights, joint_positions
-from .retarget import least_turns
 
 
 @dataclass(frozen=True)
@@ -196,7 +195,6 @@ def plant(body: Body, world: np.ndarray, translation: np.ndarray, feet: list[Foo
     if not feet:
         return []
     ramp = int(round(tuning.ramp / frame_time))
-    positions = joint_positions(body, world, translation)
     floor = clip_points[:, [p for foot in feet for p in foot.clip_foot], 1].min(axis=1)
     lowest, weights, corrections, plantings = {}, {}, {}, []
     for k, foot in enumerate(feet):

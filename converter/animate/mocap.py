@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import formats
-from ..kinematics import Body, axis_angle
+from ..kinematics import Body, axis_angle, subtree
 from ..model import Clip, Humanoid, Interpolator, Motion, Translation
 from ..options import KEY_TOLERANCE
 from . import feet as ground
@@ -17,7 +17,7 @@ from .frames import FOOT_SAMPLE, local_rotations, surface
 from ..interpolation import quaternions
 from .keys import position_keys, rotation_keys
 from .names import in_hanim_1_names, in_names_of
-from .retarget import (ClipMotion, _subtree, bones, clip_motion, driven_joints, farthest_below, figure_tip, initial_rotations,
+from .retarget import (ClipMotion, bones, clip_motion, driven_joints, farthest_below, figure_tip, initial_rotations,
                        leg_length, misplaced_ends, share_along, world_rotations)
 from .skeletons import ROOT, ClipNames, name_clip
 
@@ -47,7 +47,7 @@ def motion_from_bvh(humanoid: Humanoid, path: str | Path, settings: MocapSetting
     elsewhere = misplaced_ends(body, figure, pose, driven)
     driven = {j: c for j, c in driven.items() if j not in elsewhere}
     figure_leg = leg_length(body.centre, body.index) or float(body.centre[0, 1])
-    clip_leg = leg_length(pose.rest, names.index())
+    clip_leg = leg_length(pose.rest, names.index)
     scale = figure_leg / clip_leg
     world = world_rotations(body, figure, pose, driven, bones(body, figure, pose, driven, figure_leg))
     translation = root_translation(pose, names, scale, body)
@@ -63,7 +63,7 @@ def motion_from_bvh(humanoid: Humanoid, path: str | Path, settings: MocapSetting
                        f"feet planted {', '.join(f'{side}{n}' for side, n in zip(('left ', 'right '), plantings))} times"]
     motion.info += [f"folded: {body.names[j]} lies {a:.0%} of the way from the joint above it to its tip, the clip's "
                     f"{clip.names[c]} {b:.0%}: it turns with its parent" for j, (a, b) in elsewhere.items()
-                    for c in [names.index()[body.names[j]]]]
+                    for c in [names.index[body.names[j]]]]
     if lacking:
         motion.warnings.append(f"the figure lacks {', '.join(lacking)}, which the clip moves: skipped, their turns "
                                "folded into the bones around them")
@@ -73,7 +73,7 @@ def motion_from_bvh(humanoid: Humanoid, path: str | Path, settings: MocapSetting
 def root_translation(pose: ClipMotion, names: ClipNames, scale: float, body: Body) -> np.ndarray:
     """The root's translation per frame (F, 3), metres: its path from the first frame scaled by the
     legs' ratio, and its height above the clip's ground against the clip's at rest, scaled alike."""
-    index = names.index()
+    index = names.index
     feet = [p for side in SIDES for p in [index[side + "ankle"], *pose.below(index[side + "ankle"])]]
     ground_level = np.percentile(pose.positions[:, feet, 1].min(axis=1), ground.FEET.lowest)
     standing = pose.rest[index[ROOT], 1] - pose.rest[feet, 1].min()
@@ -85,7 +85,7 @@ def root_translation(pose: ClipMotion, names: ClipNames, scale: float, body: Bod
 
 def _feet(body: Body, figure: Humanoid, pose: ClipMotion, names: ClipNames, driven: dict[int, int]) -> list[ground.Foot]:
     """The figure's legs that have a hip, a knee and an ankle, with the clip's heel and toe points."""
-    index = names.index()
+    index = names.index
     base = initial_rotations(figure)
     out = []
     for side in SIDES:
@@ -103,7 +103,7 @@ def _feet(body: Body, figure: Humanoid, pose: ClipMotion, names: ClipNames, driv
                 clip_toe is not None and clip_tip is not None) else 1.0
             tip = figure_tip(body, figure, ankle)
             toe_joint, toe_point = ankle, body.centre[ankle] + share * (tip - body.centre[ankle])
-        below = sorted(_subtree(body.parent, ankle))
+        below = subtree(body.parent, ankle)
         carried = [(j, int(body.parent[j]), base[j]) for j in below if j != ankle and j not in driven]
         out.append(ground.Foot(hip, knee, ankle, toe_joint, toe_point, clip_ankle,
                                clip_toe if clip_toe is not None else clip_tip,

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..kinematics import Body
+from ..kinematics import Body, subtree
 from ..model import Humanoid
 
 ARM_SAMPLE, HAND_SAMPLE = 300, 600  # surface points of an arm segment, and of the whole hand, that are tested
@@ -19,11 +19,7 @@ def arm_chain(body: Body) -> list[int]:
 
 def descendants(body: Body, name: str) -> list[int]:
     """The joint and every joint below it, parents first."""
-    found = [body.index[name]]
-    for i in range(body.size):
-        if body.parent[i] in found:
-            found.append(i)
-    return found
+    return subtree(body.parent, body.index[name])
 
 
 def has_geometry(humanoid: Humanoid, body: Body, i: int) -> bool:

@@ -16,7 +16,7 @@ import numpy as np
 from ..constants import tol
 from ..errors import ConversionError
 from ..geometry import unit
-from ..kinematics import Body, least_turn, rot_x, rot_y, rot_z, rotations_of
+from ..kinematics import Body, least_turn, least_turns, rot_x, rot_y, rot_z, subtree
 from ..model import Clip, Humanoid
 from .skeletons import ROOT, ClipNames
 
@@ -50,7 +50,7 @@ class ClipMotion:
 
     def below(self, joint: int) -> list[int]:
         """The points below a joint: the joints of its subtree and their End Sites, not itself."""
-        inside = _subtree(self.point_parent[: self.joints], joint)
+        inside = set(subtree(self.point_parent[: self.joints], joint))
         return [p for p in range(len(self.rest)) if p != joint and int(self.point_joint[p]) in inside]
 
 
@@ -111,7 +111,7 @@ def _local_rotations(clip: Clip) -> np.ndarray:
 def clip_axes(clip: Clip, rest: np.ndarray, names: ClipNames) -> np.ndarray:
     """The rotation that turns the clip's axes into the figure's: its up (root to head, taken as the
     nearest axis) to +Y, and its left (right hip to left hip, square to up) to +X."""
-    index = names.index()
+    index = names.index
     root = index[ROOT]
     top = index.get("skullbase", max((i for n, i in index.items() if n.startswith(("vl", "vt", "vc"))), default=root))
     rise = rest[top] - rest[root]
@@ -169,24 +169,16 @@ def _driven_ancestor(body: Body, joint: int, driven: dict[int, int]) -> int | No
     return int(parent) if parent >= 0 else None
 
 
-def _subtree(parent: np.ndarray, joint: int) -> set[int]:
-    found = {joint}
-    for i in range(joint + 1, len(parent)):
-        if parent[i] in found:
-            found.add(i)
-    return found
-
-
 def _figure_end(body: Body, joint: int, driven: dict[int, int]) -> int | None:
     """The driven joint a bone ends at: of the nearest driven descendants, those on the joint's own
     side (a spine joint's: the spine), then the one whose subtree reaches farthest."""
-    below = [i for i in _subtree(body.parent, joint) if i != joint and i in driven]
+    below = [i for i in subtree(body.parent, joint) if i != joint and i in driven]
     nearest = [i for i in below if not any(k in below for k in body.chain(body.names[joint], body.names[i])[1:-1])]
     if not nearest:
         return None
     side = body.names[joint][:2] if body.names[joint].startswith(SIDES) else ""
     same = [i for i in nearest if (body.names[i][:2] if body.names[i].startswith(SIDES) else "") == side] or nearest
-    reach = lambda i: max(np.linalg.norm(body.centre[k] - body.centre[joint]) for k in _subtree(body.parent, i))  # noqa: E731
+    reach = lambda i: max(np.linalg.norm(body.centre[k] - body.centre[joint]) for k in subtree(body.parent, i))  # noqa: E731
     return max(same, key=reach)
 
 
@@ -194,12 +186,6 @@ def farthest_below(clip: ClipMotion, joint: int) -> int | None:
     """The clip point below a joint (End Sites included) farthest from it at rest, or None."""
     below = clip.below(joint)
     return max(below, key=lambda p: float(np.linalg.norm(clip.rest[p] - clip.rest[joint]))) if below else None
-
-
-def least_turns(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """The smallest rotations (k x 3 x 3) carrying unit vectors a onto unit vectors b, row by row."""
-    axes = np.cross(a, b)
-    return rotations_of(axes, np.arctan2(np.linalg.norm(axes, axis=1), np.einsum("ka,ka->k", a, b)))
 
 
 def world_rotations(body: Body, humanoid: Humanoid, clip: ClipMotion, driven: dict[int, int],
@@ -234,7 +220,7 @@ def _bone_rotation(clip: ClipMotion, bone: Bone) -> np.ndarray:
 
 def figure_tip(body: Body, humanoid: Humanoid, joint: int) -> np.ndarray:
     """The rest point below a joint (joint centres and sites of its subtree) farthest from it."""
-    below = _subtree(body.parent, joint)
+    below = subtree(body.parent, joint)
     points = [body.centre[i] for i in below if i != joint]
     points += [np.asarray(site.position, float) for i in below if humanoid.joints[i].segment is not None
                for site in humanoid.joints[i].segment.sites]
@@ -255,7 +241,7 @@ def misplaced_ends(body: Body, humanoid: Humanoid, clip: ClipMotion, driven: dic
     out = {}
     for e, b in driven.items():
         above = _driven_ancestor(body, e, driven) if body.parent[e] >= 0 else None
-        if not above or any(k in driven for k in _subtree(body.parent, e) if k != e):
+        if not above or any(k in driven for k in subtree(body.parent, e) if k != e):
             continue
         tip = farthest_below(clip, b)
         if tip is None:
@@ -270,7 +256,7 @@ def misplaced_ends(body: Body, humanoid: Humanoid, clip: ClipMotion, driven: dic
 def driven_joints(body: Body, names: ClipNames) -> tuple[dict[int, int], list[str]]:
     """Figure joint -> the clip joint that drives it, and the H-Anim joints the clip drives that the
     figure lacks; the clip's root drives the figure's root."""
-    index = names.index()
+    index = names.index
     driven = {}
     lacking = []
     for name, clip_joint in index.items():

@@ -7,12 +7,13 @@ with no H-Anim joint of its own folds into its nearest mapped ancestor.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from pathlib import Path
 
 from .. import tables
 from ..errors import ConversionError
-from ..map_parts import _load_map_file
+from ..map_parts import load_map_file
 from ..model import Clip
 
 ROOT = "humanoid_root"  # the figure's root joint: the clip's root always drives it
@@ -34,6 +35,7 @@ class ClipNames:
     title: str
     matched: int
 
+    @functools.cached_property
     def index(self) -> dict[str, int]:
         """H-Anim joint -> the clip joint that drives it."""
         return {name: i for i, name in enumerate(self.hanim) if name is not None}
@@ -100,7 +102,7 @@ def _first_of_each(hanim: list[str | None]) -> list[str | None]:
 
 def _motion_map(path: Path) -> tuple[dict[str, str | None], str | None]:
     """A motion map's joint names (clip joint -> H-Anim 1.0 joint, None to fold) and its base skeleton."""
-    data = _load_map_file(path, "motion map", "'joints' and an optional 'base'")
+    data = load_map_file(path, "motion map", "'joints' and an optional 'base'")
     unknown = set(data) - MAP_TABLES
     if unknown:
         raise ConversionError(f"unknown entry {sorted(unknown)[0]!r}; a motion map holds 'base' and 'joints'", str(path))
@@ -125,7 +127,7 @@ def _motion_map(path: Path) -> tuple[dict[str, str | None], str | None]:
 
 
 def _check_coverage(clip: Clip, names: ClipNames, motion_map) -> None:
-    driven = set(names.index())
+    driven = set(names.index)
     spine = any(n == SPINE_END or n.startswith(SPINE_PREFIXES) for n in driven)
     missing = [n for n in LEGS if n not in driven]
     if missing or not spine:

@@ -14,6 +14,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Callable
 
+from ..options import GLTF_FORMATS
 from . import bvh, gltf, html_page, obj, wrl, x3d, x3dj, x3dv
 
 READERS: dict[str, Callable] = {
@@ -54,7 +55,7 @@ ENCODERS: dict[str, Callable] = {
 
 # Encoders of the pipeline's result rather than of the X3D tree: glTF carries the humanoid, its
 # skin and its motion in its own terms, which the X3D tree no longer holds as arrays
-FROM_RESULT = frozenset({".glb", ".gltf"})
+FROM_RESULT = frozenset(f".{f}" for f in GLTF_FORMATS)
 
 
 def _suffix(path: str | Path, table: dict) -> str | None:

@@ -15,6 +15,7 @@ import numpy as np
 
 from ..constants import tol
 from ..geometry import fan_corners
+from ..interpolation import same_hemisphere
 from ..kinematics import axis_angle
 from ..model import MAX_INFLUENCES, Figure, Geometry, Humanoid, Motion
 
@@ -267,7 +268,7 @@ def motion_tracks(motion: Motion, nodes: Nodes) -> list[Track]:
     cycle = float(motion.cycle_interval)
     tracks = []
     for interpolator in motion.interpolators:
-        values = _same_hemisphere(quaternions(interpolator.key_value))
+        values = same_hemisphere(quaternions(interpolator.key_value))
         tracks.append(_track(index[interpolator.joint], "rotation", interpolator.key * cycle, values, cycle))
     for translation in motion.translations:
         # a key is the joint's X3D translation, which moves it from its centre
@@ -276,15 +277,6 @@ def motion_tracks(motion: Motion, nodes: Nodes) -> list[Track]:
         tracks.append(_track(node, "translation", translation.key * cycle,
                              rest + np.asarray(translation.key_value, dtype=float), cycle))
     return tracks
-
-
-def _same_hemisphere(q: np.ndarray) -> np.ndarray:
-    """Quaternions with their signs chosen so that each lies within 90 degrees of the one before:
-    glTF's linear interpolation then takes the shortest arc, as X3D's does."""
-    if len(q) < 2:
-        return q
-    turn = np.sign(np.einsum("ij,ij->i", q[1:], q[:-1]))
-    return q * np.r_[1.0, np.cumprod(np.where(turn == 0, 1.0, turn))][:, None]
 
 
 def _track(node: int, path: str, times: np.ndarray, values: np.ndarray, cycle: float) -> Track:

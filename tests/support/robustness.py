@@ -13,6 +13,7 @@ import dataclasses
 import numpy as np
 from scipy.spatial import cKDTree
 
+from converter.extract_joints import welded_vertices
 from converter.geometry import polygon_edges
 from converter.model import Figure, Mesh
 
@@ -163,7 +164,7 @@ def seam_vertices(figure: Figure, part: str, other: str) -> np.ndarray:
     """The part's vertices on its seam with the other part: those both use, or, where they use
     none in common, those within SEAM_REACH of the height beyond the nearest the two parts come."""
     mine, theirs = figure.parts[part].vertices, figure.parts[other].vertices
-    shared = np.intersect1d(mine, theirs, assume_unique=True)
+    shared = welded_vertices(figure, part, other)
     if len(shared):
         return shared
     distance, _ = cKDTree(figure.mesh.vertices[theirs]).query(figure.mesh.vertices[mine])

@@ -77,12 +77,6 @@ def ranged_posture(figure: Figure, skeleton: Skeleton, angles) -> dict[str, np.n
     return turns
 
 
-def random_angles(figure: Figure, rng: np.random.Generator) -> np.ndarray:
-    """One angle per row of range_rows(figure), uniform within its range."""
-    rows = range_rows(figure)
-    return rng.uniform([r.least for r in rows], [r.most for r in rows])
-
-
 AXES = dict(zip("xyz", np.eye(3)))
 
 
