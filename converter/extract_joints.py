@@ -67,16 +67,15 @@ def extract_joints(figure: Figure, r0_fraction: float | None = None, rules: Join
     if r0_fraction is not None:
         rules = dataclasses.replace(rules, r0_fraction=r0_fraction)
     height = standing_height(figure, rules)
-    clouds = _Clouds(figure, rules.r0_fraction * height, rules)
+    clouds = _Clouds(figure, height, rules)
     warnings: list[str] = []
     joints: dict[str, Joint] = {}
     for part in figure.parts.values():
         if part.parent is None:
             continue
-        r0 = seam_r0(figure, part, height, rules)
         # the parent's joint, found before its children's; the root's is found last, and no part needs it
         above = joints[part.parent].centre if part.parent in joints else None
-        joints[part.name] = _boundary_joint(clouds, part.name, part.parent, part.joint, r0, above)
+        joints[part.name] = _boundary_joint(clouds, part.name, part.parent, part.joint, above)
         if joints[part.name].radius > rules.far_apart_fraction * height:
             warnings.append(
                 f"{part.name} and {part.parent} do not touch: no vertices within {rules.far_apart_fraction:.0%} of the "
@@ -98,15 +97,31 @@ class _Clouds(dict):
     """Each part's point cloud, and its open edges' loops and its centre line, each worked out
     once, for one figure and its rules."""
 
-    def __init__(self, figure: Figure, cell: float, rules: JointRules = DEFAULT_RULES):
+    def __init__(self, figure: Figure, height: float, rules: JointRules = DEFAULT_RULES):
         super().__init__()
         self.figure = figure
-        self.cell = cell
+        self.height = height
+        self.cell = rules.r0_fraction * height
         self.rules = rules
         self.origin = figure.mesh.vertices.min(axis=0) if len(figure.mesh.vertices) else np.zeros(3)
         # kept here, not in a cache on the class, which would keep every figure's clouds alive
         self._loops: dict[str, list[np.ndarray]] = {}
         self._lines: dict[str, tuple[Line, int]] = {}
+        self._seams: dict[str, tuple[np.ndarray, float, str, float]] = {}
+
+    def seam(self, name: str) -> tuple[np.ndarray, float, str, float]:
+        """The points of the part's seam with its parent, the r that found them, the kind of
+        seam ('welded', 'loop' or 'near') and the r0 the search started from."""
+        if name not in self._seams:
+            part, rules = self.figure.parts[name], self.rules
+            r0 = seam_r0(self.figure, part, self.height, rules)
+            # a welded seam is told by the faces alone: no search, and no KD-tree, is needed
+            points = distinct_rows(self.figure.mesh.vertices[welded_vertices(self.figure, name, part.parent)])
+            found = (points, r0, "welded")
+            if len(points) < rules.min_points:
+                found = seam_search(self[name], self[part.parent], r0, self.loops(name), self.loops(part.parent), rules)
+            self._seams[name] = (*found, r0)
+        return self._seams[name]
 
     def __missing__(self, name: str) -> PointCloud:
         cloud = PointCloud.of(self.figure.mesh.vertices[self.figure.parts[name].vertices], self.cell, self.origin)
@@ -207,15 +222,11 @@ def welded_vertices(figure: Figure, child: str, parent: str) -> np.ndarray:
     return np.intersect1d(figure.parts[child].vertices, figure.parts[parent].vertices, assume_unique=True)
 
 
-def _boundary_joint(clouds: _Clouds, child: str, parent: str, name: str, r0: float,
-                    above: np.ndarray | None = None) -> Joint:
+def _boundary_joint(clouds: _Clouds, child: str, parent: str, name: str, above: np.ndarray | None = None) -> Joint:
     """The joint between child and parent: from their welded vertices, else from seam_search, and
     from the child's centre_from where that applies and its checks pass; its why says which."""
     rules = clouds.rules
-    # a welded seam is told by the faces alone: no search, and no KD-tree, is needed
-    points, r, kind = distinct_rows(clouds.figure.mesh.vertices[welded_vertices(clouds.figure, child, parent)]), r0, "welded"
-    if len(points) < rules.min_points:
-        points, r, kind = seam_search(clouds[child], clouds[parent], r0, clouds.loops(child), clouds.loops(parent), rules)
+    points, r, kind, r0 = clouds.seam(child)
     closed = kind == "welded"
     shape, confidence = judge_boundary(points, r, r0, rules)
     centre, method, why = points.mean(axis=0), "welded" if closed else "boundary", SEAM_WHY[kind]
@@ -331,7 +342,8 @@ def _hinge(clouds: _Clouds, child: str, parent: str, middle: np.ndarray) -> tupl
     if not (clouds.fitted(parent) and clouds.fitted(child)):
         return None, "a bone's axis is not fitted: too few closed sections"
     near = _near_end(clouds, child, middle)
-    centre = hinge_centre(clouds[parent].points, clouds[child].points, near, (clouds.line(parent), clouds.line(child)))
+    centre = hinge_centre(clouds[parent].points, clouds[child].points, near, (clouds.line(parent), clouds.line(child)),
+                          middle)
     radius = limb_axis(clouds[child].points, near, clouds.line(child))[3]
     if not np.linalg.norm(centre - middle) <= clouds.rules.end_depth * radius:
         return None, "the bones' tips meet beyond the limb"
@@ -361,12 +373,13 @@ def dorsal_centre(seam: np.ndarray, points: np.ndarray, above: np.ndarray, line:
 
 
 def _near_end(clouds: _Clouds, child: str, seam: np.ndarray) -> np.ndarray:
-    """A point beyond the part's near end: away from the parts it carries, or else its seam."""
+    """A point beyond the part's near end: away from where the parts it carries meet it (at its
+    far end in any posture, however far they fold back), or else its seam."""
     below = clouds.figure.children(child)
     if not below:
         return seam
     middle = clouds[child].points.mean(axis=0)
-    return 2 * middle - np.mean([clouds[name].points.mean(axis=0) for name in below], axis=0)
+    return 2 * middle - np.mean([clouds.seam(name)[0].mean(axis=0) for name in below], axis=0)
 
 
 def limb_end_centre(points: np.ndarray, near: np.ndarray, how: str, line: Line | None = None,
@@ -411,10 +424,11 @@ def socket_centre(points: np.ndarray, near: np.ndarray, line: Line | None, midli
 
 
 def hinge_centre(parent: np.ndarray, child: np.ndarray, child_near: np.ndarray,
-                 lines: tuple[Line | None, Line | None] = (None, None)) -> np.ndarray:
+                 lines: tuple[Line | None, Line | None] = (None, None), seam: np.ndarray | None = None) -> np.ndarray:
     """The hinge between two long bones, from the tips of their axes (``lines``, where given,
-    else principal axes) where they meet: the c with c - a turned onto the child's axis = b - c."""
-    (a, toward_child), (b, toward_parent) = (axis_tip(parent, child.mean(axis=0), lines[0]),
+    else principal axes) where they meet: the c with c - a turned onto the child's axis = b - c.
+    The parent's tip is the one nearer the seam's middle, where given, else the child's middle."""
+    (a, toward_child), (b, toward_parent) = (axis_tip(parent, child.mean(axis=0) if seam is None else seam, lines[0]),
                                              axis_tip(child, child_near, lines[1]))
     turn = least_turn(toward_child, -toward_parent)
     return np.linalg.lstsq(np.eye(3) + turn, b + turn @ a, rcond=None)[0]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import json
 
 import numpy as np
 import pytest
@@ -16,7 +17,7 @@ from converter.pipeline import Options, build, convert
 from converter.rest_pose import facing_cues, place, settled
 from converter.units import to_metres
 from converter.validate import parse_document
-from support.variants import POSTURES, posed_figure
+from support.variants import POSTURES, posed_by, posed_figure, range_rows, ranged_posture, skeleton_from
 
 
 def figure_of(path):
@@ -69,6 +70,25 @@ def test_unwelded_figures_come_back_to_the_same_rest(name, posture):
     figure = figure_of(require_shared("models", name, f"{name}.obj"))
     posed, _ = posed_figure(figure, extract_joints(figure), POSTURES[posture])
     assert worst_gap(rest_skeleton(posed), rest_skeleton(figure), figure.height) < 0.01
+
+
+@pytest.mark.parametrize("name", korean_models())
+def test_a_folded_elbow_leaves_the_shoulder_where_the_straight_arm_has_it(name):
+    """The upper arm's near end is away from where the forearm meets it, not from the forearm's
+    middle, which a fully bent elbow folds back past the upper arm's own (Ru's and Mi's shoulders
+    went 11.6 % of the height down to the elbow): the upper arm does not move, nor may its joint."""
+    path = require_shared("models", name, f"{name}.obj")
+    figure = map_parts(obj.read(path))  # in the units the authored joints are in
+    truth = json.loads((path.parent / "truth.json").read_text())
+    centres = {part: np.array(c) for part, c in truth["joints"].items()}
+    about = skeleton_from(centres, centres["hip"], figure)
+    rows = range_rows(figure)
+    folded = [row.least if row.joint.endswith("_elbow") and row.axis == "x" else 0.0 for row in rows]
+    posed, _ = posed_by(figure, about, ranged_posture(figure, about, folded))
+    straight, bent = extract_joints(figure).joints, extract_joints(posed).joints
+    for shoulder in ("lShldr", "rShldr"):
+        gap = np.linalg.norm(bent[shoulder].centre - straight[shoulder].centre) / truth["height"]
+        assert gap < 1e-4, f"{name} {shoulder}: {gap:.2%} of the height"
 
 
 def test_joints_on_welded_seams_are_not_found_again():
