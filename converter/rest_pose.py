@@ -149,6 +149,8 @@ def settled(figure: Figure, skeleton: Skeleton, rest_pose: str) -> Skeleton:
         joints = dict(skeleton.joints)
         step = 0.0
         for name, found in again.items():
+            if found.method.split()[0] != joints[name].method.split()[0]:
+                continue  # another rule's centre says nothing of where this joint's own rule puts it
             share = 1.0 if found.method.split()[0] in CHILD_END_METHODS + FIXED_METHODS else SETTLE_SHARE
             offset = found.centre - joints[name].centre
             step = max(step, float(np.linalg.norm(offset)))

@@ -91,6 +91,21 @@ def test_a_folded_elbow_leaves_the_shoulder_where_the_straight_arm_has_it(name):
         assert gap < 1e-4, f"{name} {shoulder}: {gap:.2%} of the height"
 
 
+@pytest.mark.parametrize("name", ["KoreanCharacter01Jin", "KoreanCharacter04Young"])
+def test_a_joint_found_by_another_rule_in_a_round_does_not_stop_the_settling(name):
+    """Jin's and Young's ankles are found on their seams in the posture, and by the shin's section
+    in every other round of the rest geometry: those rounds say nothing of where the seam puts
+    them, so they are passed over, and the joints settle (they did not, and all stayed where the
+    posture has them)."""
+    figure = figure_of(require_shared("models", name, f"{name}.obj"))
+    skeleton = extract_joints(figure)
+    again = settled(figure, skeleton, "hanim")
+    assert not [w for w in again.warnings if "did not settle" in w], again.warnings
+    moved = [part for part, joint in skeleton.joints.items()
+             if not np.array_equal(again.joints[part].centre, joint.centre)]
+    assert {"lFoot", "rFoot"} <= set(moved), moved
+
+
 def test_joints_on_welded_seams_are_not_found_again():
     """MakeHuman's joints are its welded seams, or (shoulders and hips cut beside the joint) in the
     limbs' own ends. A welded seam is the same in any posture, and so is the thigh's axis fit,

@@ -44,6 +44,11 @@ def reference(name: str):
         figure = map_parts(decimated(figure, float(fraction)))
     authored = json.loads(truth.read_text())
     centres = {part: np.array(c) for part, c in authored["joints"].items()}
+    # a skipped centre is no pivot to pose about (No's and Mi's heads are authored at waist
+    # height, ../shared/models/README.md): the part turns about its found joint instead
+    found = extract_joints(figure).joints
+    centres.update({part: found[part].centre for part in authored.get("skip", []) if figure.parts.get(part)
+                    and figure.parts[part].parent})
     about = skeleton_from(centres, centres.get("hip", figure.mesh.vertices.mean(axis=0)), figure)
     return figure, about, authored["height"], {pose: rest_skeleton(figure, pose) for pose in ("hanim", "tpose")}
 
