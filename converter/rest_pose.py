@@ -138,7 +138,8 @@ def unposed(figure: Figure, skeleton: Skeleton, rest_pose: str) -> tuple[Figure,
 def settled(figure: Figure, skeleton: Skeleton, rest_pose: str) -> Skeleton:
     """The skeleton with its joints (but those of FIXED_METHODS) found again in the rest geometry
     they un-pose, round after round until they settle (else as found in the posture, with a
-    warning): a centre from the child's own end is taken whole, any other half way."""
+    warning): a centre from the child's own end is taken whole, any other half way, and one that
+    a round finds by another rule than the posture's is passed over in that round."""
     moving = [name for name, joint in skeleton.joints.items() if joint.method.split()[0] not in FIXED_METHODS]
     if not moving:
         return skeleton
