@@ -92,7 +92,6 @@ def flat_normal(points: np.ndarray) -> np.ndarray | None:
     return axes[:, 2] if spread[2] < FLAT_RATIO * spread[1] else None
 
 
-
 def long_axis(points: np.ndarray, normal: np.ndarray, toward: np.ndarray) -> np.ndarray | None:
     """The direction square to normal in which the points spread widest (turned toward toward),
     when they are long in it (ELONGATED); else None."""

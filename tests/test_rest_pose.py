@@ -17,7 +17,7 @@ from converter.pipeline import Options, build, convert
 from converter.rest_pose import facing_cues, place, settled
 from converter.units import to_metres
 from converter.validate import parse_document
-from support.variants import POSTURES, posed_by, posed_figure, range_rows, ranged_posture, skeleton_from
+from support.variants import POSTURES, authored_pivots, posed_by, posed_figure, range_rows, ranged_posture
 
 
 def figure_of(path):
@@ -80,8 +80,7 @@ def test_a_folded_elbow_leaves_the_shoulder_where_the_straight_arm_has_it(name):
     path = require_shared("models", name, f"{name}.obj")
     figure = map_parts(obj.read(path))  # in the units the authored joints are in
     truth = json.loads((path.parent / "truth.json").read_text())
-    centres = {part: np.array(c) for part, c in truth["joints"].items()}
-    about = skeleton_from(centres, centres["hip"], figure)
+    about = authored_pivots(figure, truth)
     rows = range_rows(figure)
     folded = [row.least if row.joint.endswith("_elbow") and row.axis == "x" else 0.0 for row in rows]
     posed, _ = posed_by(figure, about, ranged_posture(figure, about, folded))

@@ -17,7 +17,7 @@ from converter.formats import obj
 from converter.map_parts import map_parts
 from converter.rest_pose import place
 from support.robustness import decimated
-from support.variants import posed_by, range_rows, ranged_posture, skeleton_from
+from support.variants import authored_pivots, posed_by, range_rows, ranged_posture
 
 # The bound, in % of the height, relative to the root. The goal is 1 %, which random postures do
 # not yet meet: the joint rules' own errors swing with the limbs. The tests assert the bound their
@@ -43,13 +43,7 @@ def reference(name: str):
     if fraction:
         figure = map_parts(decimated(figure, float(fraction)))
     authored = json.loads(truth.read_text())
-    centres = {part: np.array(c) for part, c in authored["joints"].items()}
-    # a skipped centre is no pivot to pose about (No's and Mi's heads are authored at waist
-    # height, ../shared/models/README.md): the part turns about its found joint instead
-    found = extract_joints(figure).joints
-    centres.update({part: found[part].centre for part in authored.get("skip", []) if figure.parts.get(part)
-                    and figure.parts[part].parent})
-    about = skeleton_from(centres, centres.get("hip", figure.mesh.vertices.mean(axis=0)), figure)
+    about = authored_pivots(figure, authored)
     return figure, about, authored["height"], {pose: rest_skeleton(figure, pose) for pose in ("hanim", "tpose")}
 
 

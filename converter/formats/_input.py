@@ -58,12 +58,19 @@ def _inflate_member(data: bytes, text: bytearray, source: str, limit: int) -> by
     return inflater.unused_data
 
 
+def refuse_oversized(path: Path, max_input: int | None) -> None:
+    """The one-line refusal of a file over max_input bytes (None: no limit), before it is read."""
+    if max_input is not None:
+        size = path.stat().st_size
+        if size > max_input:
+            raise too_big(max_input, str(path), size)
+
+
 def read_bytes(path: Path, kind: str, max_input: int | None = None) -> bytes:
     """A file's bytes, or a one-line error naming it (kind: what the file should be, "an OBJ");
     a file over max_input bytes is refused unread."""
     try:
-        if max_input is not None and path.stat().st_size > max_input:
-            raise too_big(max_input, str(path), path.stat().st_size)
+        refuse_oversized(path, max_input)
         return path.read_bytes()
     except IsADirectoryError:
         raise ConversionError(f"is a directory, not {kind} file", str(path)) from None

@@ -16,8 +16,7 @@ import numpy as np
 
 from ..errors import ConversionError
 from ..model import Clip
-from ._decimal import parse_decimals
-from .obj import _NEWLINE, _parse_numbers, _plain_text, _positions, _token_bounds, _token_counts, read_bytes
+from .obj import _NEWLINE, _parse_floats, _plain_text, _positions, _token_bounds, _token_counts, read_bytes
 
 CHANNEL_NAMES = ("Xposition", "Yposition", "Zposition", "Xrotation", "Yrotation", "Zrotation")
 OFFSET_SIZE = 3  # numbers after OFFSET
@@ -255,9 +254,7 @@ def _frames(chunk: np.ndarray, first_line: int, count: int, width: int, source: 
         return np.zeros((count, 0))
     with warnings.catch_warnings():
         warnings.filterwarnings("error", category=DeprecationWarning)
-        numbers = parse_decimals(chunk, token_starts, token_ends)  # the common case, fast; else numpy's parser
-        if numbers is None:
-            numbers = _parse_numbers(chunk, np.float64)
+        numbers = _parse_floats(chunk, token_starts, token_ends)
     if numbers is None or len(numbers) != count * width:
         raise _first_unparsable(chunk, ends, data_lines, first_line, source)
     rows = numbers.reshape(count, width)

@@ -23,7 +23,7 @@ from ..model import Mesh
 from ..options import GLTF_BUFFERS
 from ..scene import SHININESS, SKIN_COLOUR
 from ._gltf_model import Nodes, SkinnedMesh, Track, joint_nodes, motion_tracks, skinned_mesh
-from ._input import too_big
+from ._input import refuse_oversized
 
 EXTERNAL = GLTF_BUFFERS[1]  # the buffer beside a .gltf, as NAME.bin, rather than inside it
 DATA_URI = "data:application/octet-stream;base64,"
@@ -214,8 +214,7 @@ def read(path: str | Path, max_input: int | None = None) -> Mesh:
         raise ConversionError("is a directory, not a glTF file", str(path))
     if not path.exists():
         raise ConversionError("no such file", str(path))
-    if max_input is not None and path.stat().st_size > max_input:
-        raise too_big(max_input, str(path), path.stat().st_size)
+    refuse_oversized(path, max_input)
     try:
         scene = trimesh.load(str(path), force="scene", process=False)
     except Exception as e:  # trimesh's loaders raise many kinds: each is the file's fault here

@@ -308,6 +308,13 @@ def _positions(buf: np.ndarray, byte: int) -> np.ndarray:
                            for at in range(0, len(buf), _BLOCK)] or [np.zeros(0, kind)])
 
 
+def _parse_floats(chunk: np.ndarray, token_starts: np.ndarray, token_ends: np.ndarray) -> np.ndarray | None:
+    """The chunk's numbers as float64: plain decimals by parse_decimals (the common case, fast),
+    else by numpy's parser; None where some token is no number."""
+    numbers = parse_decimals(chunk, token_starts, token_ends)
+    return _parse_numbers(chunk, np.float64) if numbers is None else numbers
+
+
 def _parse_numbers(chunk: np.ndarray, dtype) -> np.ndarray | None:
     """All whitespace-separated numbers in chunk, or None if something else is there; integers
     are parsed in pieces, one per core (bench/RUNTIME.md)."""
@@ -358,9 +365,7 @@ def _number_rows(lines: _Lines, kind: int, allowed: tuple[int, ...], what: str, 
         first = int(np.argmax(bad))
         wanted = " or ".join(map(str, allowed))
         raise lines.fail(index[first], f"a {what} needs {wanted} numbers, this line has {counts[first]}")
-    numbers = parse_decimals(chunk, token_starts, token_ends)  # the common case, fast; else numpy's parser
-    if numbers is None:
-        numbers = _parse_numbers(chunk, np.float64)
+    numbers = _parse_floats(chunk, token_starts, token_ends)
     if numbers is None or len(numbers) != counts.sum():
         raise _first_unparsable(lines, index, float, f"{what} coordinates must be numbers")
     if not len(counts):

@@ -12,6 +12,7 @@ import numpy as np
 
 from converter import tables
 from converter.build_humanoid import build_humanoid
+from converter.extract_joints import extract_joints
 from converter.kinematics import Body, rotation_of
 from converter.model import Figure, Joint, Mesh, Skeleton
 from converter.pose import pose_mesh
@@ -31,6 +32,17 @@ def skeleton_from(centres: dict[str, np.ndarray], root: np.ndarray, figure: Figu
     joints = {part.name: Joint(part.name, part.joint, np.asarray(centres.get(part.name, root), float), 0.0, 0, "given")
               for part in figure.parts.values()}
     return Skeleton(np.asarray(root, float), joints, [])
+
+
+def authored_pivots(figure: Figure, truth: dict) -> Skeleton:
+    """The skeleton to pose a figure about: its authored joints (truth.json's), but a part the
+    truth's skip list leaves out turns about its found joint (No's and Mi's heads are authored at
+    waist height, ../shared/models/README.md); the root at the authored hip."""
+    centres = {part: np.array(c) for part, c in truth["joints"].items()}
+    found = extract_joints(figure).joints
+    centres.update({part: found[part].centre for part in truth.get("skip", [])
+                    if figure.parts.get(part) and figure.parts[part].parent})
+    return skeleton_from(centres, centres.get("hip", figure.mesh.vertices.mean(axis=0)), figure)
 
 
 def posed_figure(figure: Figure, skeleton: Skeleton, posture: dict) -> tuple[Figure, dict[str, np.ndarray]]:
