@@ -200,7 +200,7 @@ def seam_loops(loops: list[np.ndarray], other: PointCloud, reach: float) -> list
     distance), if that lies within reach; else none."""
     if not loops:
         return []
-    distances = [float(np.median(other.tree.query(loop, workers=-1)[0])) for loop in loops]
+    distances = [float(np.median(other.tree.query(loop)[0])) for loop in loops]
     best = int(np.argmin(distances))
     return [loops[best]] if distances[best] <= reach else []
 

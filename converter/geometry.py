@@ -5,15 +5,13 @@ each corner's vertex and each polygon's size), not on any stage's data model.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
 
 import numpy as np
 
+from . import runtime
 from .constants import tol
-
-if TYPE_CHECKING:
-    from scipy.spatial import cKDTree
 
 Line = tuple[np.ndarray, np.ndarray]  # a point on a line, and its unit direction
 
@@ -73,18 +71,34 @@ def open_edges(corner_vertices: np.ndarray, sizes: np.ndarray, vertex_count: int
 
 
 def edge_loops(edges: np.ndarray) -> list[np.ndarray]:
-    """The edges (E x 2 vertex indices) joined into connected runs, each as its vertex indices."""
+    """The edges (E x 2 vertex indices) joined into connected runs, each as its vertex indices
+    (ascending), the runs in the order of their lowest vertex."""
     if not len(edges):
         return []
-    from scipy.sparse import coo_matrix  # imported on use, as scipy.spatial is (bench/RUNTIME.md)
-    from scipy.sparse.csgraph import connected_components
-
     vertices, ends = np.unique(edges, return_inverse=True)
-    ends = ends.reshape(-1, 2)
-    graph = coo_matrix((np.ones(len(ends)), (ends[:, 0], ends[:, 1])), shape=(len(vertices),) * 2)
-    count, labels = connected_components(graph, directed=False)
+    labels = component_labels(ends.reshape(-1, 2), len(vertices))
+    firsts, labels = np.unique(labels, return_inverse=True)
     order = np.argsort(labels, kind="stable")
-    return np.split(vertices[order], np.cumsum(np.bincount(labels, minlength=count))[:-1])
+    return np.split(vertices[order], np.cumsum(np.bincount(labels, minlength=len(firsts)))[:-1])
+
+
+def component_labels(ends: np.ndarray, count: int) -> np.ndarray:
+    """Each of count nodes' connected component, named by its lowest node, for the undirected
+    edges ``ends`` (E x 2). Each round, every tree's root hooks onto the lowest root that an edge
+    joins it to, and every node then points straight at its root (bench/RUNTIME.md: why not
+    scipy's csgraph)."""
+    labels = np.arange(count)
+    while True:
+        first, second = labels[ends[:, 0]], labels[ends[:, 1]]
+        apart = first != second
+        if not apart.any():
+            return labels
+        np.minimum.at(labels, np.maximum(first, second)[apart], np.minimum(first, second)[apart])
+        while True:
+            roots = labels[labels]
+            if np.array_equal(roots, labels):
+                break
+            labels = roots
 
 
 def median_edge(vertices: np.ndarray, corner_vertices: np.ndarray, sizes: np.ndarray,
@@ -293,13 +307,39 @@ def farthest_point(points: np.ndarray, origin: np.ndarray) -> np.ndarray:
     return points[np.argmax(np.einsum("ij,ij->i", points - origin, points - origin))].copy()
 
 
+class NearestTree:
+    """Each query point's nearest point of ``points``, by a KD-tree (pykdtree: bench/RUNTIME.md).
+
+    ``query(queries, distance_upper_bound)`` gives the distances (inf where none lies within the
+    bound) and the indices (``len(points)`` there), as float64 and int64; for one point (3,),
+    a float and an int."""
+
+    def __init__(self, points: np.ndarray):
+        os.environ.setdefault("OMP_NUM_THREADS", str(runtime.workers()))  # read as its threads start
+        from pykdtree.kdtree import KDTree  # imported on use, with its OpenMP threads
+
+        self.count = len(points)
+        self._tree = KDTree(np.ascontiguousarray(points, dtype=np.float64)) if self.count else None
+
+    def query(self, queries: np.ndarray, distance_upper_bound: float = np.inf):
+        single = np.ndim(queries) == 1
+        queries = np.ascontiguousarray(np.reshape(queries, (-1, 3)), dtype=np.float64)
+        if self._tree is None or not len(queries):
+            distance, index = np.full(len(queries), np.inf), np.full(len(queries), self.count, dtype=np.int64)
+        else:
+            bound = None if np.isinf(distance_upper_bound) else float(distance_upper_bound)
+            distance, index = self._tree.query(queries, distance_upper_bound=bound)
+            index = np.where(np.isfinite(distance), index, self.count).astype(np.int64)
+        return (float(distance[0]), int(index[0])) if single else (distance, index)
+
+
 @dataclass(eq=False)
 class PointCloud:
     """Points with their KD-tree, bounds and the grid cells (of side ``cell`` from ``origin``)
     they fill, to tell quickly which other points lie near them."""
 
     points: np.ndarray
-    tree: cKDTree
+    tree: NearestTree
     low: np.ndarray
     high: np.ndarray
     keys: np.ndarray
@@ -309,10 +349,8 @@ class PointCloud:
 
     @classmethod
     def of(cls, points: np.ndarray, cell: float, origin: np.ndarray) -> PointCloud:
-        from scipy.spatial import cKDTree  # imported on use: scipy.spatial costs a third of a second to load (bench/RUNTIME.md)
-
         keys = np.unique(cell_keys(points, cell, origin))
-        return cls(points, cKDTree(points), points.min(axis=0), points.max(axis=0), keys, cell, origin)
+        return cls(points, NearestTree(points), points.min(axis=0), points.max(axis=0), keys, cell, origin)
 
     def grown(self, reach: int) -> np.ndarray:
         """The keys of every cell within ``reach`` cells of a filled one, sorted."""
@@ -334,7 +372,7 @@ class PointCloud:
             candidates = candidates[grown[at] == keys]
         if not len(candidates):
             return candidates
-        distance, _ = self.tree.query(candidates, distance_upper_bound=r, workers=-1)
+        distance, _ = self.tree.query(candidates, distance_upper_bound=r)
         return candidates[distance < r]
 
 

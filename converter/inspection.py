@@ -17,10 +17,10 @@ import re
 from pathlib import Path
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from . import formats
 from .extract_joints import WELD_TOLERANCE, seam_r0, standing_height, welded_vertices
+from .geometry import NearestTree
 from .jobs import STDIN_NAME, STDIO, readable
 from .map_parts import PartMap, UnmappedError, group_part, part_map, shorten
 from .model import Figure, Mesh, Units
@@ -135,7 +135,7 @@ def seam_welds(figure: Figure) -> dict[str, dict]:
         others = np.setdiff1d(parent, shared, assume_unique=True)
         coincident = 0
         if len(own) and len(others):
-            distance, _ = cKDTree(vertices[others]).query(vertices[own], distance_upper_bound=tolerance)
+            distance, _ = NearestTree(vertices[others]).query(vertices[own], distance_upper_bound=tolerance)
             coincident = int(np.count_nonzero(distance <= tolerance))
         seams[part.name] = {
             "parent": part.parent,

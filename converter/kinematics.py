@@ -28,21 +28,26 @@ IK_MAX_STEP = 0.15  # the largest turn of a joint in one step, radians
 
 
 def rot_x(a: np.ndarray) -> np.ndarray:
-    c, s = np.cos(a), np.sin(a)
-    one, zero = np.ones_like(c), np.zeros_like(c)
-    return np.stack([np.stack([one, zero, zero], -1), np.stack([zero, c, -s], -1), np.stack([zero, s, c], -1)], -2)
+    return _turn_matrices(a, 1, 2)
 
 
 def rot_y(b: np.ndarray) -> np.ndarray:
-    c, s = np.cos(b), np.sin(b)
-    one, zero = np.ones_like(c), np.zeros_like(c)
-    return np.stack([np.stack([c, zero, s], -1), np.stack([zero, one, zero], -1), np.stack([-s, zero, c], -1)], -2)
+    return _turn_matrices(b, 2, 0)
 
 
 def rot_z(g: np.ndarray) -> np.ndarray:
-    c, s = np.cos(g), np.sin(g)
-    one, zero = np.ones_like(c), np.zeros_like(c)
-    return np.stack([np.stack([c, -s, zero], -1), np.stack([s, c, zero], -1), np.stack([zero, zero, one], -1)], -2)
+    return _turn_matrices(g, 0, 1)
+
+
+def _turn_matrices(angle: np.ndarray, first: int, second: int) -> np.ndarray:
+    """Rotations (..., 3, 3) by the angles about the axis square to axes first and second, turning
+    first toward second."""
+    c, s = np.cos(angle), np.sin(angle)
+    matrices = np.zeros(np.shape(c) + (3, 3))
+    matrices[..., 3 - first - second, 3 - first - second] = 1.0
+    matrices[..., first, first] = matrices[..., second, second] = c
+    matrices[..., first, second], matrices[..., second, first] = -s, s
+    return matrices
 
 
 def euler_zyx(angles: np.ndarray) -> np.ndarray:
@@ -208,9 +213,12 @@ class Body:
     def _local_from(self, rotations: np.ndarray) -> np.ndarray:
         return self._relative_rest @ homogeneous(rotations, np.zeros(3))
 
-    def _chain_products(self, local: np.ndarray, root: np.ndarray | None = None) -> np.ndarray:
+    def _chain_products(self, local: np.ndarray, root: np.ndarray | None = None,
+                        joints: list[int] | None = None) -> np.ndarray:
+        """The products down the chain; only those of ``joints`` (sorted, with every ancestor of
+        each) when given, the other rows left unset."""
         poses = np.empty_like(local)
-        for i in range(self.size):
+        for i in range(self.size) if joints is None else joints:
             base = poses[self.parent[i]] if self.parent[i] >= 0 else (root if root is not None else np.eye(4))
             poses[i] = base @ local[i]
         return poses
@@ -254,12 +262,10 @@ class Body:
 def _velocity_jacobian(axes: list[np.ndarray], centres: list[np.ndarray], end: np.ndarray,
                        moves: list[bool]) -> np.ndarray:
     """Columns [axis x (end - centre); axis] for each joint's three rotation axes."""
-    jac = np.zeros((6, 3 * len(axes)))
-    for n, (axis, centre, active) in enumerate(zip(axes, centres, moves)):
-        if active:
-            jac[:3, 3 * n:3 * n + 3] = np.cross(axis.T, end - centre).T
-            jac[3:, 3 * n:3 * n + 3] = axis
-    return jac
+    axes, active = np.asarray(axes), np.asarray(moves, dtype=bool)
+    linear = np.cross(axes.transpose(0, 2, 1), (end - np.asarray(centres))[:, None, :]).transpose(0, 2, 1)
+    blocks = np.where(active[:, None, None], np.concatenate([linear, axes], axis=1), 0.0)  # (joints, 6, 3)
+    return blocks.transpose(1, 0, 2).reshape(6, 3 * len(axes))
 
 
 def rest_frames(parent: np.ndarray, centre: np.ndarray) -> np.ndarray:
@@ -308,14 +314,15 @@ def solve_ik(body: Body, chain: list[int], targets: list[Target], angles: np.nda
     ``rest_weight`` pulls toward rest where the targets leave freedom."""
     local = euler_zyx(body.zero() if angles is None else angles)
     ancestry = {t.joint: body.ancestors(t.joint) for t in targets}
+    posed = sorted(set().union(*ancestry.values(), *(body.ancestors(body.names[i]) for i in chain)))
     for _ in range(iterations):
-        poses = body._chain_products(body._local_from(local))
-        motions = poses @ body._inverse_rest
+        poses = body._chain_products(body._local_from(local), joints=posed)
+        motions = {name: poses[body.index[name]] @ body._inverse_rest[body.index[name]] for name in ancestry}
         axes = [poses[i][:3, :3] for i in chain]
         centres = [poses[i][:3, 3] for i in chain]
         rows, errors = [], []
         for target in targets:
-            motion = motions[body.index[target.joint]]
+            motion = motions[target.joint]
             here = motion[:3, :3] @ target.rest_point + motion[:3, 3]
             jac = _velocity_jacobian(axes, centres, here, [i in ancestry[target.joint] for i in chain])
             rows.append(target.weight * jac[:3])

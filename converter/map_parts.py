@@ -15,6 +15,7 @@ import numpy as np
 
 from . import tables
 from .errors import ConversionError
+from .geometry import NearestTree
 from .joint_names import did_you_mean, joint_hint
 from .model import Figure, Mesh, Part
 
@@ -189,9 +190,7 @@ def _merge_unknown_groups(mesh, face_code, group_code, names, warnings) -> np.nd
         return face_code
     known_faces = np.flatnonzero(face_code >= 0)
     known_vertices, owner_face = _face_vertices(mesh, known_faces, with_owner=True)
-    from scipy.spatial import cKDTree  # imported on use (bench/RUNTIME.md)
-
-    tree = cKDTree(mesh.vertices[known_vertices])
+    tree = NearestTree(mesh.vertices[known_vertices])
     owner_code = face_code[known_faces][owner_face]
     face_code = face_code.copy()
     for group in unknown_groups:

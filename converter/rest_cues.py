@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .geometry import unit
+from .geometry import NearestTree, unit
 from .model import Figure
 
 MIRROR_FIT = 0.05  # a part is mirror-symmetric when its mirrored points lie this fraction of its size from it
@@ -55,9 +55,7 @@ def mirror_axis(points: np.ndarray, near: np.ndarray) -> np.ndarray | None:
     axis = axes[:, best] * np.sign(axes[:, best] @ near)
     middle = points.mean(axis=0)
     mirrored = points - 2 * np.outer((points - middle) @ axis, axis)
-    from scipy.spatial import cKDTree  # imported on use (bench/RUNTIME.md)
-
-    gap = np.median(cKDTree(points).query(mirrored)[0])
+    gap = np.median(NearestTree(points).query(mirrored)[0])
     return axis if gap <= MIRROR_FIT * float(np.linalg.norm(spread)) else None
 
 

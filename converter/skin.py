@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .geometry import median_edge
+from .geometry import NearestTree, median_edge
 from .model import MAX_INFLUENCES, Figure, Part, Skeleton
 
 BAND = 0.2  # the blend's reach on either side of a seam, as a fraction of the child part's reach
@@ -113,10 +113,8 @@ def _blended(figure: Figure, skeleton: Skeleton, owner: np.ndarray, local: np.nd
     starts = np.searchsorted(owner[owned], np.arange(len(figure.parts) + 1))
     vertices_of = lambda p: owned[starts[p]:starts[p + 1]]  # noqa: E731
     foreign = []
-    from scipy.spatial import cKDTree  # imported on use (bench/RUNTIME.md)
-
     for seam in seams(figure, skeleton):
-        tree = cKDTree(seam.points)
+        tree = NearestTree(seam.points)
         for side, other in ((vertices_of(seam.part), seam.other), (vertices_of(seam.other), seam.part)):
             distance, _ = tree.query(points[side], distance_upper_bound=seam.band)
             near = np.isfinite(distance)

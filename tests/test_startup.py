@@ -1,5 +1,6 @@
 """Start-up: --version and --help, the command's and each subcommand's, answer without loading the
-array, XML or mesh libraries (issue #30, finding 23); a salute needs none of the motion-capture modules."""
+array, XML or mesh libraries (issue #30, finding 23); a salute needs none of the motion-capture modules,
+and an X3D conversion none of scipy (its package takes a third of a second to load: issue #31)."""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ import pytest
 
 from conftest import SAMPLES
 
-HEAVY = ("numpy", "scipy", "lxml", "trimesh", "matplotlib", "pygltflib", "converter.pipeline")
+HEAVY = ("numpy", "scipy", "pykdtree", "lxml", "trimesh", "matplotlib", "pygltflib", "converter.pipeline")
 MOCAP = ("converter.animate.mocap", "converter.animate.retarget", "converter.animate.feet")
 PROBE = """import sys
 from converter.cli import main
@@ -45,3 +46,13 @@ def test_a_salute_loads_no_motion_capture_module(tmp_path):
     code, loaded = loaded_by([str(SAMPLES / "simple.obj"), str(tmp_path / "a.x3d"), "-q"], MOCAP + ("numpy",))
     assert code == 0 and (tmp_path / "a.x3d").is_file()
     assert loaded == ["numpy"], "numpy, as the conversion needs it; no motion-capture module"
+
+
+@pytest.mark.parametrize("figure", ["welded.obj", "unwelded.obj"])
+def test_an_x3d_conversion_loads_no_scipy(tmp_path, figure):
+    """The welded sample and the unwelded one (whose seams need the nearest points) both convert
+    with the salute without loading scipy or trimesh; the KD-tree is pykdtree's."""
+    code, loaded = loaded_by([str(SAMPLES / figure), str(tmp_path / "a.x3d"), "-q"],
+                             ("scipy", "trimesh", "pygltflib", "pykdtree"))
+    assert code == 0 and (tmp_path / "a.x3d").is_file()
+    assert loaded == ["pykdtree"], f"loaded {loaded}"

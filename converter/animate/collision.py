@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..constants import tol
-from ..geometry import fan_corners
+from ..geometry import NearestTree, fan_corners
 from ..kinematics import Body
 from ..model import Humanoid
 from .parts import arm_chain, descendants, has_geometry
@@ -58,14 +58,11 @@ class _Solid:
         self.points, self.triangles = clustered(points, faces, SOLID_TRIANGLES)
         self.normals = vertex_normals(self.points, self.triangles)
         self.triangle_points = self.points[self.triangles]
-        from scipy.spatial import cKDTree  # imported on use (bench/RUNTIME.md)
-
-        self.tree = cKDTree(self.points)
+        self.tree = NearestTree(self.points)
 
     def quick_depths(self, poses: np.ndarray, reach: float) -> np.ndarray:
         points = poses.reshape(-1, 3)
-        # one thread: for ~25 k points the threads cost what they save, and more on a busy machine
-        distance, nearest = self.tree.query(points, distance_upper_bound=reach, workers=1)
+        distance, nearest = self.tree.query(points, distance_upper_bound=reach)
         close = np.flatnonzero(np.isfinite(distance))
         behind = np.zeros(len(points))
         behind[close] = -np.einsum("ij,ij->i", points[close] - self.points[nearest[close]], self.normals[nearest[close]])

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..kinematics import Body, axis_angle, rotation_of
+from ..kinematics import Body, axis_angle, rotation_of, rotations_of
 from ..model import Humanoid, Interpolator, Motion
 
 
@@ -16,7 +16,8 @@ def great_arc(a: np.ndarray, b: np.ndarray, s: float) -> np.ndarray:
 
 def great_arcs(a: np.ndarray, b: np.ndarray, s: float) -> np.ndarray:
     """great_arc for each pair of rotations in the stacks a and b (k x 3 x 3)."""
-    return np.array([great_arc(x, y, s) for x, y in zip(a, b)])
+    rows = axis_angle(b @ np.swapaxes(a, -1, -2))
+    return rotations_of(rows[:, :3], rows[:, 3] * s) @ a
 
 
 def angles_at(humanoid: Humanoid, motion: Motion, fraction: float) -> dict[str, np.ndarray]:

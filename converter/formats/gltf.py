@@ -19,6 +19,7 @@ import numpy as np
 
 from .. import __version__
 from ..errors import ConversionError
+from ..geometry import component_labels
 from ..model import Mesh
 from ..options import GLTF_BUFFERS
 from ..scene import SHININESS, SKIN_COLOUR
@@ -250,18 +251,13 @@ def _coincident(vertices: np.ndarray) -> np.ndarray:
     """The vertices with those a few float32 steps apart moved onto one: glTF keeps positions in
     float32, in each node's own frame, so the two copies of a seam's vertex in two parts with
     different transforms come out that far apart, where the OBJ they came from had one point."""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-    from scipy.spatial import cKDTree
+    from scipy.spatial import cKDTree  # for its pairs within reach; imported with trimesh, for a glTF input only
 
     reach = FLOAT32_STEPS * np.finfo(np.float32).eps * max(float(np.abs(vertices).max(initial=0)), 1.0)
     pairs = cKDTree(vertices).query_pairs(reach, output_type="ndarray")
     if not len(pairs):
         return vertices
-    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(len(vertices),) * 2)
-    _, label = connected_components(graph, directed=False)
-    _, first = np.unique(label, return_index=True)
-    return vertices[first[label]]
+    return vertices[component_labels(pairs, len(vertices))]
 
 
 def _mesh_of(source: str, pieces: list) -> Mesh:
