@@ -312,7 +312,8 @@ class NearestTree:
 
     ``query(queries, distance_upper_bound)`` gives the distances (inf where none lies within the
     bound) and the indices (``len(points)`` there), as float64 and int64; for one point (3,),
-    a float and an int."""
+    a float and an int. The tree keeps ``points`` (float64, C order) uncopied: they must not change
+    while it is in use."""
 
     def __init__(self, points: np.ndarray):
         os.environ.setdefault("OMP_NUM_THREADS", str(runtime.workers()))  # read as its threads start

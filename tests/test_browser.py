@@ -307,8 +307,9 @@ def test_x_ite_plays_an_hanim_motion(xite, outputs):
     assert [m for m in report["console"] if m["type"] in ("error", "pageerror", "warning")
             and not m["text"].startswith(CHROMIUM_GL_NOTE)] == []
     start, end = report["jointsAtStart"], report["joints"]
-    for joint in LEG_JOINTS:
-        assert rotation_angle(start[joint]["rotation"], end[joint]["rotation"]) > LEGS_TURN, joint
+    for joint in LEG_JOINTS:  # at some look: the walk's steps may bring a leg back to where it started
+        angles = [rotation_angle(start[joint]["rotation"], look[joint]["rotation"]) for look in report["jointLooks"]]
+        assert max(angles) > LEGS_TURN, (joint, angles)
     assert np.linalg.norm(np.subtract(end["humanoid_root"]["translation"], start["humanoid_root"]["translation"])) > ROOT_TRAVEL
     assert report["changed"] > MIN_MOTION
 

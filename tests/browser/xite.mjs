@@ -128,10 +128,12 @@ async function look(page, report, index, file, name) {
   // eight looks at the routed rotations, spread over one cycle of the slowest TimeSensor, so a
   // slow page start cannot make every look fall into a pause of the motion
   report.rotations = [];
+  report.jointLooks = [];  // every joint's pose at each look: a clip's period may divide the looks' span
   report.jointsAtStart = await page.evaluate(() => window.jointPoses());
   for (let look = 0; look < 8; look++) {
     await sleep(cycle ? 1000 * cycle / 8 : 150);
     report.rotations.push(await page.evaluate(() => window.routedRotations()));
+    report.jointLooks.push(await page.evaluate(() => window.jointPoses()));
   }
   // every joint's pose at the end of the looks (an HAnimMotion drives joints without ROUTEs)
   report.joints = await page.evaluate(() => window.jointPoses());
