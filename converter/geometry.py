@@ -129,17 +129,8 @@ def plane_cut(vertices: np.ndarray, triangles: np.ndarray, origin: np.ndarray,
     """The segments (k x 2 x 3) where the plane through origin square to the unit normal cuts
     the triangles, and the mesh edge each segment's end lies on (k x 2 x 2 vertex indices, sorted)."""
     corners = (vertices[triangles] - origin) @ normal
-    above = corners > 0
-    start, end = np.array([0, 1, 2]), np.array([1, 2, 0])  # a triangle's three edges
-    crossing = above[:, start] != above[:, end]
-    cut = crossing.sum(axis=1) == 2
-    a, b = triangles[cut][:, start], triangles[cut][:, end]
-    ha, hb = corners[cut][:, start], corners[cut][:, end]
-    with np.errstate(divide="ignore", invalid="ignore"):  # edges the plane misses may lie in it
-        points = vertices[a] + (vertices[b] - vertices[a]) * (ha / (ha - hb))[..., None]
-    crossed = crossing[cut]
-    edges = np.sort(np.stack([a, b], axis=-1), axis=-1)[crossed]
-    return points[crossed].reshape(-1, 2, 3), edges.reshape(-1, 2, 2)
+    segments, edges, _ = _cuts(vertices, triangles, corners, np.zeros(len(triangles), dtype=np.int64))
+    return segments, edges
 
 
 def section_outline(vertices: np.ndarray, triangles: np.ndarray, origin: np.ndarray, normal: np.ndarray,
@@ -216,21 +207,77 @@ def fitted_centre_line(vertices: np.ndarray, triangles: np.ndarray, points: np.n
         return (middle, axis), 0
     # each plane looks only at the triangles that reach across its depth, or all but reach it
     depths = (vertices[triangles] - middle) @ axis
-    nearest, farthest = depths.min(axis=1), depths.max(axis=1)
     slack = tol.rounding * float(along.max() - along.min())
-    centres = []
-    for depth in np.linspace(along.min() + cap, along.max() - cap, sections):
-        across = triangles[(nearest <= depth + slack) & (farthest >= depth - slack)]
-        segments, edges = plane_cut(vertices, across, middle + depth * axis, axis)
-        # on a closed section every edge the plane crosses is crossed by both faces that share it
-        centre = outline_centre(segments) if is_closed(edges) else None
-        if centre is not None:
-            centres.append(centre)
+    planes = np.linspace(along.min() + cap, along.max() - cap, sections)
+    centres = closed_section_centres(vertices, triangles, depths.min(axis=1) - slack, depths.max(axis=1) + slack,
+                                     middle, axis, planes)
     if len(centres) < MIN_SECTIONS:
         return (middle, axis), 0
-    centres = np.array(centres)
     middle = centres.mean(axis=0)
     return (middle, np.linalg.svd(centres - middle, full_matrices=False)[2][0]), len(centres)
+
+
+def closed_section_centres(vertices: np.ndarray, triangles: np.ndarray, low: np.ndarray, high: np.ndarray,
+                           middle: np.ndarray, axis: np.ndarray, planes: np.ndarray) -> np.ndarray:
+    """outline_centre of each closed section (is_closed) by the planes square to the unit axis at
+    depths ``planes`` (ascending) from middle, in their order; each plane cuts the triangles whose
+    depths span [low, high] reach it. All planes at once: plane_cut's arithmetic, plane by plane."""
+    first, last = np.searchsorted(planes, low, side="left"), np.searchsorted(planes, high, side="right")
+    counts = np.maximum(last - first, 0)
+    pair_triangle = np.repeat(np.arange(len(triangles)), counts)
+    pair_plane = np.repeat(first, counts) + np.arange(int(counts.sum())) - np.repeat(np.cumsum(counts) - counts, counts)
+    order = np.argsort(pair_plane, kind="stable")
+    pair_triangle, pair_plane = pair_triangle[order], pair_plane[order]
+    corners = (vertices[triangles[pair_triangle]] - (middle + planes[pair_plane, None] * axis)[:, None, :]) @ axis
+    segments, edges, segment_plane = _cuts(vertices, triangles[pair_triangle], corners, pair_plane)
+    closed = _closed_planes(edges, segment_plane, len(planes), len(vertices))
+    keep = closed[segment_plane]
+    return _outline_centres(segments[keep], segment_plane[keep])
+
+
+def _cuts(vertices: np.ndarray, triangles: np.ndarray, corners: np.ndarray, plane: np.ndarray):
+    """plane_cut's segments and edges for each triangle against its own plane (corners: its
+    corners' heights above that plane), and each segment's plane."""
+    above = corners > 0
+    start, end = np.array([0, 1, 2]), np.array([1, 2, 0])
+    crossing = above[:, start] != above[:, end]
+    cut = crossing.sum(axis=1) == 2
+    a, b = triangles[cut][:, start], triangles[cut][:, end]
+    ha, hb = corners[cut][:, start], corners[cut][:, end]
+    with np.errstate(divide="ignore", invalid="ignore"):  # edges the plane misses may lie in it
+        points = vertices[a] + (vertices[b] - vertices[a]) * (ha / (ha - hb))[..., None]
+    crossed = crossing[cut]
+    edges = np.sort(np.stack([a, b], axis=-1), axis=-1)[crossed]
+    return points[crossed].reshape(-1, 2, 3), edges.reshape(-1, 2, 2), plane[cut]
+
+
+def _closed_planes(edges: np.ndarray, segment_plane: np.ndarray, planes: int, vertex_count: int) -> np.ndarray:
+    """Per plane, whether its outline closes: segments, and every edge crossed by exactly two."""
+    keys = (np.repeat(segment_plane, 2).astype(np.int64) * vertex_count + edges.reshape(-1, 2)[:, 0]) * vertex_count \
+        + edges.reshape(-1, 2)[:, 1]
+    keys, counts = np.unique(keys, return_counts=True)
+    open_planes = np.unique(keys[counts != 2] // (vertex_count * vertex_count))
+    closed = np.bincount(segment_plane, minlength=planes) > 0
+    closed[open_planes] = False
+    return closed
+
+
+def _outline_centres(segments: np.ndarray, plane: np.ndarray) -> np.ndarray:
+    """outline_centre of each plane's segments (grouped, planes ascending), those that have one."""
+    if not len(segments):
+        return np.empty((0, 3))
+    starts = np.flatnonzero(np.r_[True, plane[1:] != plane[:-1]])
+    lengths = np.linalg.norm(segments[:, 1] - segments[:, 0], axis=1)
+    total = np.add.reduceat(lengths, starts)
+    group = np.repeat(np.arange(len(starts)), np.diff(np.r_[starts, len(plane)]))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        middle = np.add.reduceat(lengths[:, None] * segments.mean(axis=1), starts) / total[:, None]
+        here = middle[group]
+        areas = np.linalg.norm(np.cross(segments[:, 0] - here, segments[:, 1] - here), axis=1)
+        area = np.add.reduceat(areas, starts)
+        centre = np.add.reduceat(areas[:, None] * ((here + segments[:, 0] + segments[:, 1]) / 3), starts) / area[:, None]
+    centre = np.where((area > 0)[:, None], centre, middle)
+    return centre[total > 0]
 
 
 # Axes and spheres

@@ -1,7 +1,8 @@
-"""The geometry the stages share, against scipy as an independent model: the nearest points
-(geometry.NearestTree, pykdtree's KD-tree) against scipy's cKDTree, and the edges' connected runs
+"""The geometry the stages share, against independent models: the nearest points
+(geometry.NearestTree, pykdtree's KD-tree) against scipy's cKDTree; the edges' connected runs
 (geometry.edge_loops, component_labels) against scipy's csgraph, on random graphs and on the rims
-of the real figures' parts."""
+of the real figures' parts; and the closed sections of a limb, all planes at once
+(geometry.closed_section_centres), against plane_cut, is_closed and outline_centre plane by plane."""
 
 from __future__ import annotations
 
@@ -13,7 +14,8 @@ from scipy.spatial import cKDTree
 
 from conftest import SAMPLES, require_shared, shared_models
 from converter.formats import obj
-from converter.geometry import NearestTree, component_labels, edge_loops, open_edges
+from converter.geometry import (NearestTree, closed_section_centres, component_labels, edge_loops, is_closed, limb_axis,
+                                open_edges, outline_centre, plane_cut)
 from converter.map_parts import map_parts
 from converter.scene import X3D_VERSIONS
 
@@ -100,3 +102,37 @@ def test_nearest_of_one_point_and_of_no_points():
     assert tree.query(np.array([0.9, 0, 0])) == (pytest.approx(0.1), 1)
     distance, index = NearestTree(np.empty((0, 3))).query(np.ones((2, 3)))
     assert np.all(np.isinf(distance)) and np.all(index == 0)
+
+
+def sections_plane_by_plane(vertices, triangles, middle, axis, planes):
+    centres = []
+    for depth in planes:
+        segments, edges = plane_cut(vertices, triangles, middle + depth * axis, axis)
+        centre = outline_centre(segments) if is_closed(edges) else None
+        if centre is not None:
+            centres.append(centre)
+    return np.array(centres).reshape(-1, 3)
+
+
+@pytest.mark.parametrize("name", FIGURES)
+def test_closed_sections_all_at_once_are_those_plane_by_plane(name):
+    """Every part of the figure, 24 planes along its principal axis from end to end (the ends'
+    planes cut nothing, or an open cap): the same sections close, with centres within 1e-12 of
+    the height."""
+    mesh = obj.read(figure_path(name))
+    figure = map_parts(mesh, X3D_VERSIONS["3.3"].hanim)
+    size, closed = float(np.ptp(mesh.vertices)), 0
+    for part in figure.parts.values():
+        points = mesh.vertices[part.vertices]
+        if len(points) < 4:
+            continue
+        middle, axis, along, _ = limb_axis(points, points.mean(axis=0))
+        planes = np.linspace(along.min(), along.max(), 24)
+        triangles = mesh.triangles(part.faces)
+        depths = (mesh.vertices[triangles] - middle) @ axis
+        ours = closed_section_centres(mesh.vertices, triangles, depths.min(axis=1), depths.max(axis=1), middle, axis, planes)
+        expected = sections_plane_by_plane(mesh.vertices, triangles, middle, axis, planes)
+        assert ours.shape == expected.shape, part.name
+        assert np.abs(ours - expected).max(initial=0) < 1e-12 * size, part.name
+        closed += len(ours)
+    assert closed > 0
