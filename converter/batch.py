@@ -165,7 +165,8 @@ def _in_processes(tasks, runnable, options, jobs, done) -> dict[int, Outcome]:
 
 
 def _start_worker(threads: int, ready) -> None:
-    os.environ["POSER2HANIM_THREADS"] = os.environ["OMP_NUM_THREADS"] = str(threads)  # the KD-tree's threads too
+    os.environ["POSER2HANIM_THREADS"] = str(threads)
+    os.environ["OMP_NUM_THREADS"] = "1"  # the KD-tree's queries, as in one conversion (geometry.NearestTree)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
     from .runtime import tune_memory
 

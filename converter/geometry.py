@@ -10,7 +10,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import runtime
 from .constants import tol
 
 Line = tuple[np.ndarray, np.ndarray]  # a point on a line, and its unit direction
@@ -360,11 +359,11 @@ class NearestTree:
     ``query(queries, distance_upper_bound)`` gives the distances (inf where none lies within the
     bound) and the indices (``len(points)`` there), as float64 and int64; for one point (3,),
     a float and an int. The tree keeps ``points`` (float64, C order) uncopied: they must not change
-    while it is in use."""
+    while it is in use. Its queries run on one OpenMP thread unless $OMP_NUM_THREADS says otherwise."""
 
     def __init__(self, points: np.ndarray):
-        os.environ.setdefault("OMP_NUM_THREADS", str(runtime.workers()))  # read as its threads start
-        from pykdtree.kdtree import KDTree  # imported on use, with its OpenMP threads
+        os.environ.setdefault("OMP_NUM_THREADS", "1")  # read as OpenMP starts: forking after more hangs (bench/RUNTIME.md)
+        from pykdtree.kdtree import KDTree  # imported on use
 
         self.count = len(points)
         self._tree = KDTree(np.ascontiguousarray(points, dtype=np.float64)) if self.count else None

@@ -6,6 +6,10 @@ of the real figures' parts; and the closed sections of a limb, all planes at onc
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 from scipy.sparse import coo_matrix
@@ -95,6 +99,27 @@ def test_nearest_points_are_scipys(name):
         assert np.allclose(reached, expected[found], rtol=0, atol=1e-12 * float(np.ptp(vertices)))
         assert np.all(index[~found] == len(points))
     assert 0 < np.count_nonzero(np.isinf(ours.query(queries, spacing)[0])) < len(queries)
+
+
+FORK_AFTER_QUERY = """
+import multiprocessing, numpy as np
+from converter.geometry import NearestTree
+points = np.random.default_rng(0).random((20000, 3))
+NearestTree(points).query(points[:5000])
+def query(_):
+    return float(NearestTree(points).query(points[:5000] + 0.001)[0].sum())
+with multiprocessing.get_context("fork").Pool(2) as pool:
+    print(len(pool.map(query, range(4))))
+"""
+
+
+def test_a_process_that_forks_after_a_query_does_not_hang():
+    """Queries in forked children after one in the parent, as a script that converts and then
+    forks its workers would make them: they answer (on several OpenMP threads they hang)."""
+    environment = {k: v for k, v in os.environ.items() if k != "OMP_NUM_THREADS"}
+    done = subprocess.run([sys.executable, "-c", FORK_AFTER_QUERY], capture_output=True, text=True, timeout=60,
+                          env=environment)
+    assert done.returncode == 0 and done.stdout.split() == ["4"], done.stderr[-1000:]
 
 
 def test_nearest_of_one_point_and_of_no_points():
