@@ -144,12 +144,17 @@ class Joint:
     why: str = ""  # which rule gave the centre and why, or why a rule fell back to the seam
 
     @property
+    def rule(self) -> str:
+        """The rule that gave the centre: the method's first word ('boundary with chest': 'boundary')."""
+        return self.method.split()[0]
+
+    @property
     def on_loose_seam(self) -> bool:
         """Whether the centre comes from a seam between parts that are not joined (method
         'boundary', or the root's 'boundary with <spine part>', 'section', whose plane goes
         through the seam, and 'dorsal', the top of the seam), which shifts as the parts turn;
         'welded', 'sphere', 'socket', 'axis', 'ends' and 'centroid' centres are the same in any posture."""
-        return self.method.split()[0] in ("boundary", "section", "dorsal")
+        return self.rule in ("boundary", "section", "dorsal")
 
 
 @dataclass

@@ -140,7 +140,7 @@ def settled(figure: Figure, skeleton: Skeleton, rest_pose: str) -> Skeleton:
     they un-pose, round after round until they settle (else as found in the posture, with a
     warning): a centre from the child's own end is taken whole, any other half way, and one that
     a round finds by another rule than the posture's is passed over in that round."""
-    moving = [name for name, joint in skeleton.joints.items() if joint.method.split()[0] not in FIXED_METHODS]
+    moving = [name for name, joint in skeleton.joints.items() if joint.rule not in FIXED_METHODS]
     if not moving:
         return skeleton
     height = standing_height(figure)
@@ -150,9 +150,9 @@ def settled(figure: Figure, skeleton: Skeleton, rest_pose: str) -> Skeleton:
         joints = dict(skeleton.joints)
         step = 0.0
         for name, found in again.items():
-            if found.method.split()[0] != joints[name].method.split()[0]:
+            if found.rule != joints[name].rule:
                 continue  # another rule's centre says nothing of where this joint's own rule puts it
-            share = 1.0 if found.method.split()[0] in CHILD_END_METHODS + FIXED_METHODS else SETTLE_SHARE
+            share = 1.0 if found.rule in CHILD_END_METHODS + FIXED_METHODS else SETTLE_SHARE
             offset = found.centre - joints[name].centre
             step = max(step, float(np.linalg.norm(offset)))
             joints[name] = dataclasses.replace(found, centre=joints[name].centre + share * offset)
@@ -173,7 +173,7 @@ def _found_again(figure: Figure, skeleton: Skeleton, rest_pose: str, names: list
     index = {name: i for i, name in enumerate(figure.parts)}
     back = {}
     for name in names:
-        own = found[name].method.split()[0] in CHILD_END_METHODS
+        own = found[name].rule in CHILD_END_METHODS
         motion = motions[index[name if own else figure.parts[name].parent or name]]
         back[name] = dataclasses.replace(found[name], centre=motion[:3, :3].T @ (found[name].centre - motion[:3, 3]),
                                          boundary=skeleton.joints[name].boundary)
